@@ -1,0 +1,196 @@
+"""Time-domain passivity observers (POs) and the passivity controller (PC).
+
+Specification: Ryu, Kim & Hannaford, "Sampled- and continuous-time passivity and stability of
+virtual environments", IEEE Trans. Robotics 20(4), 2004 (the seed paper), eqs. (5)-(11), and
+the 2002 observer of Hannaford & Ryu, IEEE Trans. Robot. Automat. 18(1).
+
+Sign convention (paper, Sec. II): ``f`` is the force the device exerts on the VE one-port and
+``x`` the port position, so ``f·Δx > 0`` is energy flowing INTO the VE. An observer value
+``W >= 0`` says the VE has been passive so far; ``W < 0`` says it has generated ``-W`` joules.
+The motor command is ``-f``. Units: m, N, J, s. Vectors are summed over the three axes by dot
+product.
+
+Indexing: at sample k the VE reads ``x(k)``, so ``Δx(k) = x(k) - x(k-1)``; it outputs ``f(k)``,
+which the zero-order hold keeps on the port over ``[t_k, t_{k+1})``. At k = 0, ``Δx = 0`` and
+the previous force is 0 (the VE starts with E(0) = 0 stored).
+
+Every function here works on a single run (floats) or on a batch (arrays, see :mod:`.vec`);
+nothing here knows about MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from .vec import Vec, add, dot, ops_for, scale
+
+
+def sampled_energy(W_prev: Any, f_prev: Vec, dx: Vec) -> Any:
+    """Eq. (5)/(8): ``W(k) = W(k-1) + f(k-1)·Δx(k)`` [J].
+
+    The exact energy into the VE up to ``t_k`` under a ZOH, whatever the velocity does inside a
+    sample (eq. 4); known only once the energy has already flowed.
+    """
+    return W_prev + dot(f_prev, dx)
+
+
+def old_energy(W_old_prev: Any, f: Vec, dx: Vec) -> Any:
+    """The 2002 observer, eq. (6) indexed to include the output at k [J].
+
+    ``W_old(k) = W_old(k-1) + f(k)·Δx(k)``: it books the force about to be held over
+    ``[t_k, t_{k+1})`` against the last displacement, i.e. it assumes the velocity stays at its
+    backward-difference value for one more sample. For a ZOH spring it always reads passive.
+    """
+    return W_old_prev + dot(f, dx)
+
+
+def predicted_energy(W: Any, f: Vec, dx: Vec) -> Any:
+    """Eq. (7): ``W_c(k+1) = W(k) + f(k)·Δx(k)`` [J].
+
+    The exact energy up to ``t_k`` (eq. 8) plus a one-step-ahead prediction of the energy over
+    ``[t_k, t_{k+1})`` under the constant-velocity assumption; the assumption's error is not
+    accumulated, because the exact term replaces it one sample later.
+    """
+    return W + dot(f, dx)
+
+
+def pc_force(W_c: Any, dx: Vec, max_gain: float = math.inf, max_force: float = math.inf) -> tuple:
+    """Eq. (9): the series (impedance-causality) PC force, in vector form along ``Δx`` [N].
+
+    ``f_PC = -W_c Δx / |Δx|^2`` when ``W_c < 0``, else 0, so that ``f_PC·Δx = -W_c``: the PC
+    dissipates exactly the observed deficit if the next displacement equals the last one.
+
+    - ``Δx = 0`` (no encoder count changed): no force can dissipate energy over a zero
+      displacement, so ``f_PC = 0`` and the deficit stays in the observer until the handle moves.
+    - ``max_gain`` [N/m] caps ``|f_PC| / |Δx|`` (a damping cap of ``max_gain·T`` N·s/m), and
+      ``max_force`` [N] caps ``|f_PC|``. Either cap is a deviation from eq. (9): while it binds,
+      the PC dissipates less than the deficit. Defaults: no cap (eq. 9 as printed).
+    """
+    ops = ops_for(W_c)
+    dx2 = dot(dx, dx)
+    moved = dx2 > 0.0
+    safe_dx2 = ops.where(moved, dx2, 1.0)
+    gain = ops.where((W_c < 0.0) & moved, -W_c / safe_dx2, 0.0)
+    gain = ops.minimum(gain, max_gain)
+    if max_force != math.inf:
+        gain = ops.minimum(gain, max_force / ops.sqrt(safe_dx2))
+    return scale(gain, dx)
+
+
+def saturate(f: Vec, limit: float) -> tuple:
+    """Per-axis motor saturation at ``±limit`` [N] (each axis has its own motor)."""
+    clip = ops_for(f[0]).clip
+    return (clip(f[0], -limit, limit), clip(f[1], -limit, limit), clip(f[2], -limit, limit))
+
+
+# --- PC variants -----------------------------------------------------------------------------
+# A variant is the observer that drives eq. (9): a function of the 2002 observer's previous value
+# W_old(k-1), the exact sampled energy W(k), the VE's own output f2(k) (before the PC) and Δx(k),
+# returning the energy W_c the PC must keep non-negative.
+
+Trigger = Callable[[Any, Any, Vec, Vec], Any]
+
+
+def _trigger_old(W_old_prev: Any, W: Any, f2: Vec, dx: Vec) -> Any:
+    """2002 PO/PC: W_old(k-1) + f2(k)·Δx(k)."""
+    return old_energy(W_old_prev, f2, dx)
+
+
+def _trigger_sampled(W_old_prev: Any, W: Any, f2: Vec, dx: Vec) -> Any:
+    """The sampled-time passivity measure (eq. 8) itself as the PO: acts after the fact."""
+    return W
+
+
+def _trigger_predictive(W_old_prev: Any, W: Any, f2: Vec, dx: Vec) -> Any:
+    """The new PO (eq. 7) with f2(k), as in steps 4-5 of the paper's PC algorithm."""
+    return predicted_energy(W, f2, dx)
+
+
+PC_VARIANTS: dict[str, Trigger | None] = {
+    "none": None,
+    "old": _trigger_old,
+    "sampled": _trigger_sampled,
+    "predictive": _trigger_predictive,
+}
+"""Registry of PO/PC variants by name. ``none`` runs every observer but no PC."""
+
+
+@dataclass(frozen=True)
+class PCSettings:
+    """How the PC may act.
+
+    Attributes:
+        variant: a key of :data:`PC_VARIANTS`.
+        sample_period: T [s].
+        force_limit: per-axis motor saturation [N]; the books use the saturated (applied) force.
+        max_damping: cap on the PC's damping ``|f_PC| T / |Δx|`` [N·s/m], or None for eq. (9)
+            uncapped.
+        max_force: cap on ``|f_PC|`` [N], or None.
+    """
+
+    variant: str
+    sample_period: float
+    force_limit: float
+    max_damping: float | None = None
+    max_force: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.variant not in PC_VARIANTS:
+            raise ValueError(
+                f"unknown PO/PC variant {self.variant!r} (allowed: {', '.join(PC_VARIANTS)})"
+            )
+
+
+@dataclass
+class PassivityController:
+    """All three observers, always computed, and the PC of one variant, for one run or a batch.
+
+    Call :meth:`reset` once, then :meth:`step` once per sample with the displacement
+    ``Δx(k)`` and the VE's force ``f2(k)``; it returns the force to apply ``f(k)``
+    (PC included, saturated) and the PC force. After a step the attributes hold sample k:
+    ``W_sampled`` (eq. 8), ``W_old`` (2002, eq. 6) and ``W_pred`` (eq. 7), each computed with
+    the applied force.
+    """
+
+    settings: PCSettings
+    W_sampled: Any = 0.0
+    W_old: Any = 0.0
+    W_pred: Any = 0.0
+    _f: Vec = (0.0, 0.0, 0.0)
+    _trigger: Trigger | None = field(init=False, default=None)
+    _max_gain: float = field(init=False, default=math.inf)
+    _max_force: float = field(init=False, default=math.inf)
+
+    def __post_init__(self) -> None:
+        s = self.settings
+        self._trigger = PC_VARIANTS[s.variant]
+        if s.max_damping is not None:
+            self._max_gain = s.max_damping / s.sample_period
+        if s.max_force is not None:
+            self._max_force = s.max_force
+
+    def reset(self, like: Vec) -> None:
+        """Start with no stored energy (E(0) = 0) and no force; ``like`` is any vector of the
+        run's shape (a float triple, or a (3, B) array for a batch)."""
+        zero = scale(0.0, like)
+        self.W_sampled = self.W_old = self.W_pred = dot(zero, zero)
+        self._f = zero
+
+    def step(self, dx: Vec, f2: Vec) -> tuple[tuple, tuple]:
+        """One sample from ``Δx(k)`` [m] and ``f2(k)`` [N]: returns (applied force f(k), PC
+        force f_PC(k)), both [N]."""
+        W = sampled_energy(self.W_sampled, self._f, dx)
+        if self._trigger is None:
+            f_pc = scale(0.0, dx)
+        else:
+            W_c = self._trigger(self.W_old, W, f2, dx)
+            f_pc = pc_force(W_c, dx, self._max_gain, self._max_force)
+        f = saturate(add(f2, f_pc), self.settings.force_limit)
+        self.W_old = old_energy(self.W_old, f, dx)
+        self.W_pred = predicted_energy(W, f, dx)
+        self.W_sampled = W
+        self._f = f
+        return f, f_pc
