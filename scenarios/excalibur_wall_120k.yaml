@@ -1,0 +1,45 @@
+# The seed paper's setting (Ryu, Kim & Hannaford 2004, Sec. V): Excalibur touching a 120 kN/m
+# virtual wall rendered at 1 kHz. One stated configuration; the figures change only the PO/PC.
+name: excalibur_wall_120k
+description: >
+  A hand brings the Excalibur handle down onto a 120 kN/m virtual floor at 0.2 m/s and keeps
+  pushing with about 5 N, then withdraws.
+duration: 1.5            # s
+sample_rate: 1000.0      # Hz, Excalibur's servo rate [secondary source]
+physics:
+  timestep: 1.0e-4       # s: 10 physics steps per VE sample
+  integrator: implicitfast
+device:
+  model: excalibur.xml   # damping 9 N s/m, friction 0.8 N, z apparent mass 1.7 kg (all assumed; see the MJCF)
+  force_limit: 200.0     # N per axis, Excalibur's reported peak [secondary source]
+encoder:
+  # 1 um, not Excalibur's reported ~0.1 mm [secondary]: at 0.1 mm one count of a 120 kN/m wall is
+  # 12 N, more than the push, and the PCs pump energy at rest; the claims-vs-resolution figure
+  # shows the dependence.
+  resolution: 1.0e-6     # m per count
+hand:
+  # Fu & Cavusoglu (2012) grasp/hand/arm model; each value inside the published range:
+  grasp_stiffness: 700.0 # k1 [N/m]   (230-1040): a firm pen grasp
+  grasp_damping: 2.5     # b1 [N s/m] (0-4.6): light, the worst case for passivity
+  mass: 0.15             # M [kg]     (0.02-0.57)
+  arm_stiffness: 510.0   # k2 [N/m]   (63-533)
+  arm_damping: 7.8       # b2 [N s/m] (3.7-27.6)
+  # Set-point [t s, x m, y m, z m]. It starts 11.9 mm ahead of the handle, the lag of a steady
+  # 0.2 m/s approach ((9*0.2 + 0.8)/700 + (9*0.2 + 0.8 + 7.8*0.2)/510 m), stops 17 mm below the
+  # wall (k1 and k2 in series, 295 N/m, push with 5 N), holds, then withdraws.
+  setpoint:
+    - [0.0,    0.0, 0.0, -0.0089]
+    - [0.0405, 0.0, 0.0, -0.017]
+    - [1.2,    0.0, 0.0, -0.017]
+    - [1.4,    0.0, 0.0, 0.02]
+initial:
+  position: [0.0, 0.0, 0.003]   # m: 3 mm above the wall
+  velocity: [0.0, 0.0, -0.2]    # m/s: the papers' ~200 mm/s impact
+environment:
+  type: wall
+  stiffness: 120000.0    # K [N/m]
+  damping: 0.0           # B [N s/m]
+  normal: [0.0, 0.0, 1.0]
+  offset: 0.0            # wall surface at z = 0 (the handle's home height)
+passivity:
+  max_damping: 300.0     # N s/m cap on the PC (a deviation from eq. 9; see README)

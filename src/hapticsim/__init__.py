@@ -1,0 +1,60 @@
+"""hapticsim: a testbed for the stability of sampled haptic rendering.
+
+The continuous-time side (:mod:`.plant`, :mod:`.hand`: the Excalibur model and a human-hand
+impedance in MuJoCo) and the sampled side (:mod:`.computer`: :mod:`.encoder`,
+:mod:`.environment`, :mod:`.passivity`) meet once per sample at the encoders and the motors
+(:mod:`.loop`). Scenarios are YAML files (:mod:`.scenario`); runs give :class:`RunResult`
+arrays (:mod:`.results`).
+
+Sign convention (Ryu, Kim & Hannaford 2004): forces are those the device exerts on the VE, so
+``f·Δx > 0`` is energy into the VE and a negative observer value is energy the VE generated.
+Units are SI.
+"""
+
+from .computer import HapticComputer
+from .encoder import Encoder
+from .environment import FreeSpace, Spring, Wall, make_environment
+from .loop import make_computer, simulate, simulate_variants
+from .passivity import (
+    PC_VARIANTS,
+    PassivityController,
+    PCSettings,
+    old_energy,
+    pc_force,
+    predicted_energy,
+    sampled_energy,
+)
+from .plant import Plant, build_model
+from .results import RunResult, intra_sample_cases, summarize
+from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict, with_changes
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PC_VARIANTS",
+    "Encoder",
+    "FreeSpace",
+    "HapticComputer",
+    "PCSettings",
+    "PassivityController",
+    "Plant",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "Spring",
+    "Wall",
+    "build_model",
+    "intra_sample_cases",
+    "load_scenario",
+    "make_computer",
+    "make_environment",
+    "old_energy",
+    "pc_force",
+    "predicted_energy",
+    "sampled_energy",
+    "scenario_from_dict",
+    "simulate",
+    "simulate_variants",
+    "summarize",
+    "with_changes",
+]

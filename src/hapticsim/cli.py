@@ -1,0 +1,153 @@
+"""Command line: ``hapticsim run``, ``hapticsim validate``.
+
+Bad input (a scenario file, a ``--set``, a variant name, an output folder) prints one line
+``hapticsim: error: ...`` naming the file, the key and the allowed range, and exits with 2;
+nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .loop import simulate
+from .passivity import PC_VARIANTS
+from .results import summarize, write_json
+from .scenario import Scenario, ScenarioError, load_scenario, to_dict
+
+
+class UsageError(Exception):
+    """Bad command-line input: reported in one line, exit code 2."""
+
+
+def _variants(text: str) -> list[str]:
+    names = [v.strip() for v in text.split(",") if v.strip()]
+    bad = [v for v in names if v not in PC_VARIANTS]
+    if bad or not names:
+        raise UsageError(
+            f"--po: unknown variant {', '.join(bad) or text!r} (allowed: {', '.join(PC_VARIANTS)})"
+        )
+    return names
+
+
+def _writable_dir(path: Path) -> Path:
+    """Create ``path`` (and parents) or fail with a one-line reason."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out {path}: cannot create the folder ({e.strerror})") from None
+    if not path.is_dir():
+        raise UsageError(f"--out {path}: not a folder")
+    probe = path / ".hapticsim-write-test"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise UsageError(f"--out {path}: not writable ({e.strerror})") from None
+    return path
+
+
+def run_scenario(s: Scenario, variants: Sequence[str], out: Path, progress: bool = True) -> dict:
+    """Run each variant, write ``out/<name>/<variant>.npz`` and ``summary.json``; returns the
+    summary."""
+    folder = _writable_dir(out / s.name)
+    summary = {"scenario": s.name, "source": s.source, "config": to_dict(s), "variants": {}}
+    for v in variants:
+        r = simulate(s, v, progress=progress)
+        r.save(folder / f"{v}.npz")
+        summary["variants"][v] = summarize(r, s)
+        if r.diverged:
+            print(
+                f"hapticsim: {s.name}/{v} diverged: {r.diverged}; kept {len(r.t)} samples",
+                file=sys.stderr,
+            )
+    write_json(folder / "summary.json", summary)
+    return summary
+
+
+def _print_summary(summary: dict) -> None:
+    cols = (
+        "bounces",
+        "continuous_contact_from_s",
+        "min_W_sampled_J",
+        "min_E_true_J",
+        "peak_force_N",
+    )
+    print(f"{'variant':<11}" + "".join(f"{c:>27}" for c in cols))
+    for v, row in summary["variants"].items():
+        cells = []
+        for c in cols:
+            val = row.get(c)
+            cells.append(f"{val:>27.6g}" if isinstance(val, float) else f"{val!s:>27}")
+        print(f"{v:<11}" + "".join(cells))
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    s = load_scenario(a.scenario, a.set)
+    variants = _variants(a.po)
+    summary = run_scenario(s, variants, Path(a.out), progress=not a.quiet)
+    if not a.quiet:
+        _print_summary(summary)
+        print(f"wrote {Path(a.out) / s.name}/")
+    return 0
+
+
+def _cmd_validate(a: argparse.Namespace) -> int:
+    s = load_scenario(a.scenario, a.set)
+    from .plant import build_model  # the MJCF must also load and compile
+
+    build_model(s)
+    print(
+        f"{a.scenario}: ok ({s.name}: {s.num_samples} samples at {s.sample_rate:g} Hz, "
+        f"{s.steps_per_sample} physics steps each)"
+    )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hapticsim", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def scenario_args(q: argparse.ArgumentParser) -> None:
+        q.add_argument("scenario", help="scenario YAML file")
+        q.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a scenario key (dotted, YAML value), e.g. hand.enabled=false",
+        )
+
+    run = sub.add_parser("run", help="simulate a scenario with one or more PO/PC variants")
+    scenario_args(run)
+    run.add_argument(
+        "--po",
+        default="predictive",
+        help=f"comma-separated variants ({', '.join(PC_VARIANTS)}); default predictive",
+    )
+    run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    run.set_defaults(func=_cmd_run)
+
+    val = sub.add_parser("validate", help="check a scenario without running it")
+    scenario_args(val)
+    val.set_defaults(func=_cmd_validate)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ScenarioError, UsageError) as e:
+        print(f"hapticsim: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hapticsim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
