@@ -1,0 +1,25 @@
+"""Shared fixtures: the shipped scenarios and a short version of the 120 kN/m one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hapticsim import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+WALL = SCENARIOS / "excalibur_wall_120k.yaml"
+
+
+@pytest.fixture(scope="session")
+def wall_scenario():
+    """The paper's setting, as shipped."""
+    return load_scenario(WALL)
+
+
+@pytest.fixture(scope="session")
+def short_wall(wall_scenario):
+    """The first 0.4 s of it: the impact and the first bounces."""
+    return load_scenario(WALL, ["duration=0.4"])

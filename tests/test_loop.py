@@ -1,0 +1,75 @@
+"""The closed loop: exactness of eq. (4) through the whole stack, determinism, convergence in
+the physics step, and divergence handling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hapticsim import load_scenario, simulate
+
+from .conftest import WALL
+
+
+@pytest.mark.parametrize("variant", ["none", "predictive"])
+def test_sampled_observer_equals_true_energy_unquantized(variant):
+    """With ideal encoders, W_sampled (computed by the VE from its readings) equals E_true
+    (computed by the plant from MuJoCo's positions): eq. (4) is exact under a ZOH."""
+    s = load_scenario(WALL, ["encoder.resolution=0", "duration=0.6"])
+    r = simulate(s, variant)
+    assert np.ptp(r.E_true) > 1e-3  # energy really flowed
+    np.testing.assert_allclose(r.W_sampled, r.E_true, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(r.x_enc, r.x_true)
+
+
+def test_quantized_observer_is_close_to_truth(short_wall):
+    """With 1 µm counts the observer differs from the truth by about f·(quantization error)."""
+    r = simulate(short_wall, "predictive")
+    bound = 2 * np.abs(r.f_ve).max() * short_wall.encoder.resolution
+    assert np.abs(r.W_sampled - r.E_true).max() < bound
+
+
+def test_intra_sample_minimum_is_below_both_ends(short_wall):
+    r = simulate(short_wall, "sampled")
+    assert np.all(r.E_min_intra[1:] <= np.minimum(r.E_true[1:], r.E_true[:-1]) + 1e-15)
+
+
+def test_deterministic(short_wall):
+    """Same scenario, bit-identical arrays."""
+    a = simulate(short_wall, "predictive")
+    b = simulate(short_wall, "predictive")
+    for name, arr in a.arrays().items():
+        assert np.array_equal(arr, b.arrays()[name]), name
+
+
+def test_halving_the_physics_step(wall_scenario):
+    """First-order convergence in the physics step: halving it (10 -> 20 -> 40 steps a
+    sample) changes the 120 kN/m trajectory by under 0.1 mm over the impact and first bounce
+    (0.1 s) and under 0.3 mm over the whole 1.5 s run (the wall penetrates 0.83 mm), and each
+    halving halves the change."""
+    runs = [
+        simulate(load_scenario(WALL, [f"physics.timestep={dt}"]), "predictive")
+        for dt in (1e-4, 5e-5, 2.5e-5)
+    ]
+    z = [r.x_true[:, 2] for r in runs]
+    first = slice(0, 100)
+    d1, d2 = np.abs(z[0] - z[1]), np.abs(z[1] - z[2])
+    assert d1[first].max() < 1e-4
+    assert d1.max() < 3e-4
+    assert 1.5 < d1[first].max() / d2[first].max() < 3.0
+
+
+def test_divergence_stops_with_reason_and_keeps_samples():
+    """An active spring (negative damping, no PC) leaves a small workspace: the run stops,
+    says when and why, and keeps what it computed."""
+    s = load_scenario(WALL, ["environment.type=spring", "environment.damping=-100",
+                             "environment.stiffness=1e5", "hand.enabled=false",
+                             "device.workspace=0.01", "device.force_limit=1e4",
+                             "initial.velocity=[0, 0, 0.01]"])  # fmt: skip
+    r = simulate(s, "none")
+    assert r.diverged is not None and "left the workspace" in r.diverged and "t = " in r.diverged
+    assert 10 < len(r.t) < s.num_samples
+    assert all(len(a) == len(r.t) for a in r.arrays().values())
+    assert np.all(np.abs(r.x_true) < 0.01)
+    # The same spring with the predictive PC stays bounded for the whole run.
+    assert simulate(s, "predictive").diverged is None

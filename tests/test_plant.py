@@ -1,0 +1,105 @@
+"""The continuous-time side: the model's stated values, the hand, energy dissipation, and the
+boundary between the plant and the sampled side."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from hapticsim import Plant, load_scenario
+from hapticsim.hand import SetpointScript
+
+from .conftest import WALL
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "hapticsim"
+
+
+def test_device_apparent_masses_and_limits(wall_scenario):
+    p = Plant(load_scenario(WALL, ["hand.enabled=false"]))
+    M = np.zeros((p.model.nv, p.model.nv))
+    mujoco.mj_fullM(p.model, p.data, M)
+    # Stated in models/excalibur.xml: x 2.7, y 2.2, z 1.7 kg (stages + armature).
+    np.testing.assert_allclose(np.diag(M), [2.7, 2.2, 1.7])
+    np.testing.assert_allclose(p.model.actuator_ctrlrange, [[-200, 200]] * 3)
+    np.testing.assert_allclose(p.home, [0.0, 0.0, 0.20])
+
+
+def test_overrides_reach_the_model():
+    p = Plant(load_scenario(WALL, ["device.damping=4.0", "device.frictionloss=0.0",
+                                   "physics.timestep=5.0e-5"]))  # fmt: skip
+    m = p.model
+    dev = [m.joint(a).dofadr[0] for a in "xyz"]
+    np.testing.assert_allclose(m.dof_damping[dev], 4.0)
+    np.testing.assert_allclose(m.dof_frictionloss[dev], 0.0)
+    assert m.opt.timestep == 5e-5 and p.steps == 20
+
+
+def test_setpoint_script_is_exact_at_samples(wall_scenario):
+    s = wall_scenario
+    script = SetpointScript.from_config(s.hand, s.initial.position)
+    v = script.sample_velocities(s.sample_period, s.num_samples)
+    z = script.position(0.0)[2] + np.cumsum(v[:, 2]) * s.sample_period
+    t = np.arange(1, s.num_samples + 1) * s.sample_period
+    np.testing.assert_allclose(z, script.position(t)[:, 2], atol=1e-15)
+
+
+def test_setpoint_is_followed_in_physics(wall_scenario):
+    """The arm actuator's activation (the set-point) equals the script at each sample."""
+    s = load_scenario(WALL, ["environment.type=free", "duration=0.3"])
+    p = Plant(s)
+    for k in range(1, 200):
+        p.apply((0.0, 0.0, 0.0))
+        p.advance()
+        act = p.data.act[p.model.actuator_actadr[p._arm[2]]]
+        assert act == pytest.approx(p.script.position(k * s.sample_period)[2], abs=1e-12)
+
+
+def _mechanical_energy(p: Plant) -> float:
+    """MuJoCo's own kinetic + potential energy (grasp tendon springs) plus the arm spring's
+    0.5 k2 (q - s)^2, which MuJoCo books as an actuator, not a potential."""
+    m, d = p.model, p.data
+    mujoco.mj_forward(m, d)
+    arm = 0.0
+    for i, a in enumerate(p._arm):
+        q = d.qpos[p._hand_qadr[i]]
+        arm += 0.5 * p.scenario.hand.arm_stiffness * (q - d.act[m.actuator_actadr[a]]) ** 2
+    return float(d.energy[0] + d.energy[1] + arm)
+
+
+def test_motors_off_device_and_hand_dissipate():
+    """With the motors off and the set-point held, device + hand lose energy every sample."""
+    s = load_scenario(WALL, ["environment.type=free", "hand.setpoint=[]", "duration=0.5",
+                             "initial.velocity=[0.1, -0.2, 0.3]"])  # fmt: skip
+    p = Plant(s)
+    p.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+    energy = [_mechanical_energy(p)]
+    for _ in range(s.num_samples - 1):
+        p.apply((0.0, 0.0, 0.0))
+        assert p.advance() is None
+        energy.append(_mechanical_energy(p))
+    energy = np.array(energy)
+    assert energy[0] > 0.15  # 0.5 (2.7*0.01 + 2.2*0.04 + 1.7*0.09) + hand: about 0.18 J
+    assert np.all(np.diff(energy) < 0.0)
+    assert energy[-1] < 0.02 * energy[0]
+
+
+SAMPLED_SIDE = ("computer.py", "passivity.py", "environment.py", "encoder.py", "vec.py")
+
+
+@pytest.mark.parametrize("module", SAMPLED_SIDE)
+def test_sampled_side_never_imports_the_simulator(module):
+    """The VE computer's modules import nothing of MuJoCo, the plant or the loop."""
+    tree = ast.parse((SRC / module).read_text())
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imported |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            imported.add(("." * node.level) + (node.module or ""))
+    allowed = {"__future__", "math", "dataclasses", "typing", "collections", "numpy",
+               ".vec", ".encoder", ".environment", ".passivity", "collections.abc"}  # fmt: skip
+    assert imported <= allowed, imported - allowed
