@@ -1,0 +1,76 @@
+"""Cost of the full closed loop against a bare MuJoCo loop of the same model, same process.
+
+Prints ratios (robust on a noisy machine), not just seconds:
+- full / bare: ``simulate()`` (plant + VE + all observers + PC + logging + result arrays)
+  against ``mj_step(m, d, nstep=N)`` once per sample over the same simulated time;
+- real-time factor: simulated seconds per wall second of the full loop.
+Target (issue "Core testbed"): at most 1.3x, and at least 15x faster than real time.
+
+Run: ``make bench`` or ``python benchmarks/bench_loop.py [--repeat N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+
+from hapticsim import Plant, load_scenario, simulate
+
+WALL = Path(__file__).resolve().parents[1] / "scenarios" / "excalibur_wall_120k.yaml"
+
+
+def bare_loop(s) -> float:
+    """Seconds for the same model stepped sample by sample with no VE at all."""
+    p = Plant(s)
+    m, d, n = p.model, p.data, p.steps
+    t0 = time.perf_counter()
+    for _ in range(s.num_samples - 1):
+        mujoco.mj_step(m, d, nstep=n)
+    return time.perf_counter() - t0
+
+
+def full_loop(s, variant: str, plant: Plant) -> float:
+    """Seconds for ``simulate()`` on a plant already compiled (as ``simulate_variants`` and
+    sweeps reuse it): reset, the loop, and the result arrays."""
+    t0 = time.perf_counter()
+    simulate(s, variant, plant=plant)
+    return time.perf_counter() - t0
+
+
+def setup_time(s) -> float:
+    """Seconds to build and compile the plant (once per scenario)."""
+    t0 = time.perf_counter()
+    Plant(s)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    s = load_scenario(WALL)
+    print(f"scenario {s.name}: {s.duration:g} s, {s.sample_rate:g} Hz VE, "
+          f"{s.steps_per_sample} physics steps a sample")  # fmt: skip
+    plant = Plant(s)
+    bare_loop(s), full_loop(s, "predictive", plant)  # warm-up
+    print(
+        f"plant setup (MJCF to compiled model): {1e3 * min(setup_time(s) for _ in range(5)):.1f} ms"
+    )
+    for variant in ("none", "predictive"):
+        ratios, rtf = [], []
+        for _ in range(args.repeat):  # interleaved so drifts in machine load hit both
+            b = bare_loop(s)
+            f = full_loop(s, variant, plant)
+            ratios.append(f / b)
+            rtf.append(s.duration / f)
+        print(f"{variant:>10}: full/bare = {statistics.median(ratios):.3f}x "
+              f"(min {min(ratios):.3f}, max {max(ratios):.3f}); "
+              f"real-time factor {statistics.median(rtf):.1f}x")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
