@@ -43,3 +43,7 @@ environment:
   offset: 0.0            # wall surface at z = 0 (the handle's home height)
 passivity:
   max_damping: 300.0     # N s/m cap on the PC (a deviation from eq. 9; see README)
+analysis:
+  separation: 2.0e-4     # m: a bounce is a separation of more than 0.2 mm
+  settle_time: 0.3       # s: contact is continuous once it lasts this long
+  window: 1.2            # s: count bounces until the push ends (the withdrawal starts)

@@ -1,4 +1,4 @@
-"""Command line: ``hapticsim run``, ``hapticsim validate``.
+"""Command line: ``hapticsim run``, ``hapticsim validate``, ``hapticsim reproduce``.
 
 Bad input (a scenario file, a ``--set``, a variant name, an output folder) prints one line
 ``hapticsim: error: ...`` naming the file, the key and the allowed range, and exits with 2;
@@ -106,6 +106,20 @@ def _cmd_validate(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(a: argparse.Namespace) -> int:
+    from .reproduce import claims_table, reproduce
+
+    out = _writable_dir(Path(a.out))
+    rep = reproduce(out)
+    print(claims_table(rep.claims))
+    held = sum(c.holds for c in rep.claims)
+    print(
+        f"{held}/{len(rep.claims)} claims hold; wrote {out}/ (fig5-8.png, section4.png, "
+        "resolution.png, claims.json, runs/)"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hapticsim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -130,6 +144,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="out", help="output folder (default: out)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or table")
     run.set_defaults(func=_cmd_run)
+
+    rep = sub.add_parser("reproduce", help="redo the seed paper's Figs. 5-8 and check its claims")
+    rep.add_argument(
+        "--out", default="out/reproduce", help="output folder (default: out/reproduce)"
+    )
+    rep.set_defaults(func=_cmd_reproduce)
 
     val = sub.add_parser("validate", help="check a scenario without running it")
     scenario_args(val)

@@ -201,6 +201,12 @@ def intra_sample_cases(r: RunResult) -> dict[str, int]:
     }
 
 
+def window_end(r: RunResult, scenario: Any) -> int:
+    """Number of samples inside the scenario's analysis window."""
+    w = scenario.analysis.window
+    return len(r.t) if w is None else int(np.searchsorted(r.t, w, side="right"))
+
+
 def summarize(r: RunResult, scenario: Any) -> dict[str, Any]:
     """The numbers a reader wants first (the ``summary.json`` entry of a variant)."""
     env = scenario.environment
@@ -211,7 +217,7 @@ def summarize(r: RunResult, scenario: Any) -> dict[str, Any]:
         "diverged_reason": r.diverged,
     }
     if env.type == "wall":
-        depth = penetration(r.x_true, env.normal, env.offset)
+        depth = penetration(r.x_true[: window_end(r, scenario)], env.normal, env.offset)
         eps = contacts(depth, scenario.analysis.separation)
         settled = settled_contact(eps, r.t, scenario.analysis.settle_time)
         before = eps if settled is None else [c for c in eps if c.start < settled.start]

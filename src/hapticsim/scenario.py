@@ -151,10 +151,13 @@ class Analysis:
         (micro-contacts at rest would otherwise count as bounces).
     settle_time: contact counts as continuous from the start of the first contact that lasts
         this long without a separation [s].
+    window: contacts and claims are counted over [0, window] [s] (e.g. up to the end of the
+        push, before a scripted withdrawal); None: the whole run.
     """
 
     separation: Annotated[float, Strict(), Field(gt=0, le=0.1)] = 2e-4
     settle_time: Annotated[float, Strict(), Field(gt=0)] = 0.3
+    window: Annotated[float, Strict(), Field(gt=0)] | None = None
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -346,6 +349,15 @@ def load_raw(path: str | Path) -> dict:
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise ScenarioError(f"{p}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
     return {} if raw is None else raw
+
+
+def shipped_scenario(name: str) -> Path:
+    """The path of a scenario shipped with hapticsim (``scenarios/NAME.yaml``)."""
+    from importlib import resources
+
+    packaged = Path(str(resources.files("hapticsim"))) / "scenarios"
+    folder = packaged if packaged.is_dir() else Path(__file__).resolve().parents[2] / "scenarios"
+    return folder / f"{name}.yaml"
 
 
 def load_scenario(path: str | Path, overrides: Iterable[str | tuple[str, Any]] = ()) -> Scenario:
