@@ -53,8 +53,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     s = load_scenario(WALL)
-    print(f"scenario {s.name}: {s.duration:g} s, {s.sample_rate:g} Hz VE, "
-          f"{s.steps_per_sample} physics steps a sample")  # fmt: skip
+    print(
+        f"scenario {s.name}: {s.duration:g} s, {s.sample_rate:g} Hz VE, "
+        f"{s.steps_per_sample} physics steps a sample"
+    )
     plant = Plant(s)
     bare_loop(s), full_loop(s, "predictive", plant)  # warm-up
     print(
@@ -67,9 +69,11 @@ def main() -> None:
             f = full_loop(s, variant, plant)
             ratios.append(f / b)
             rtf.append(s.duration / f)
-        print(f"{variant:>10}: full/bare = {statistics.median(ratios):.3f}x "
-              f"(min {min(ratios):.3f}, max {max(ratios):.3f}); "
-              f"real-time factor {statistics.median(rtf):.1f}x")  # fmt: skip
+        print(
+            f"{variant:>10}: full/bare = {statistics.median(ratios):.3f}x "
+            f"(min {min(ratios):.3f}, max {max(ratios):.3f}); "
+            f"real-time factor {statistics.median(rtf):.1f}x"
+        )
 
 
 if __name__ == "__main__":

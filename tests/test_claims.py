@@ -61,9 +61,13 @@ CLAIM_IDS = _ids()
 
 @pytest.mark.parametrize(
     "cid",
-    [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=EXPECTED_FALSE[c]))
-     if c in EXPECTED_FALSE else c for c in CLAIM_IDS],
-)  # fmt: skip
+    [
+        pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=EXPECTED_FALSE[c]))
+        if c in EXPECTED_FALSE
+        else c
+        for c in CLAIM_IDS
+    ],
+)
 def test_claim_holds(reproduction, cid):
     _, rep = reproduction
     claim = next(c for c in rep.claims if c.id == cid)
@@ -71,19 +75,25 @@ def test_claim_holds(reproduction, cid):
 
 
 def test_figure_runs_are_the_claimed_variants():
-    assert FIGURE_VARIANTS == {"fig5": "old", "fig6": "old", "fig7": "sampled",
-                               "fig8": "predictive"}  # fmt: skip
+    assert FIGURE_VARIANTS == {
+        "fig5": "old",
+        "fig6": "old",
+        "fig7": "sampled",
+        "fig8": "predictive",
+    }
 
 
 def _perturbed(key: str, factor: float):
     s = paper_scenario()
     change = {
         "wall stiffness": {"environment.stiffness": s.environment.stiffness * factor},
-        "hand damping": {"hand.grasp_damping": s.hand.grasp_damping * factor,
-                         "hand.arm_damping": s.hand.arm_damping * factor},
+        "hand damping": {
+            "hand.grasp_damping": s.hand.grasp_damping * factor,
+            "hand.arm_damping": s.hand.arm_damping * factor,
+        },
         "device damping": {"device.damping": 9.0 * factor},  # the MJCF's 9 N s/m
         "encoder resolution": {"encoder.resolution": s.encoder.resolution * factor},
-    }[key]  # fmt: skip
+    }[key]
     return with_changes(s, **change)
 
 
@@ -104,8 +114,11 @@ PERTURBATIONS = [
 def test_claims_hold_within_20_percent(key, factor):
     """Not a knife-edge: every claim that holds at the nominal values still holds."""
     _, claims = claims_for(_perturbed(key, factor))
-    failing = [f"{c.id} ({c.measured:.3g} {c.unit}; needs {c.threshold})" for c in claims
-               if not c.holds and c.id not in EXPECTED_FALSE]  # fmt: skip
+    failing = [
+        f"{c.id} ({c.measured:.3g} {c.unit}; needs {c.threshold})"
+        for c in claims
+        if not c.holds and c.id not in EXPECTED_FALSE
+    ]
     assert not failing, failing
 
 

@@ -17,8 +17,19 @@ from .conftest import WALL
 
 
 def test_run_writes_npz_and_summary(tmp_path, capsys):
-    rc = main(["run", str(WALL), "--po", "none,predictive", "--set", "duration=0.3",
-               "--out", str(tmp_path), "--quiet"])  # fmt: skip
+    rc = main(
+        [
+            "run",
+            str(WALL),
+            "--po",
+            "none,predictive",
+            "--set",
+            "duration=0.3",
+            "--out",
+            str(tmp_path),
+            "--quiet",
+        ]
+    )
     assert rc == 0
     folder = tmp_path / "excalibur_wall_120k"
     assert sorted(p.name for p in folder.iterdir()) == [
@@ -33,8 +44,16 @@ def test_run_writes_npz_and_summary(tmp_path, capsys):
         assert set(ARRAYS) <= set(z.files)
     summary = json.loads((folder / "summary.json").read_text())
     row = summary["variants"]["predictive"]
-    for key in ("bounces", "continuous_contact_from_s", "min_W_sampled_J", "min_W_old_J",
-                "min_W_pred_J", "min_E_true_J", "peak_force_N", "diverged"):  # fmt: skip
+    for key in (
+        "bounces",
+        "continuous_contact_from_s",
+        "min_W_sampled_J",
+        "min_W_old_J",
+        "min_W_pred_J",
+        "min_E_true_J",
+        "peak_force_N",
+        "diverged",
+    ):
         assert key in row
     assert row["min_E_true_J"] == pytest.approx(float(r.E_true.min()))
     assert summary["config"]["duration"] == 0.3
@@ -48,8 +67,13 @@ def test_npz_round_trip(tmp_path, short_wall):
 
 
 def _run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "hapticsim.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "hapticsim.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=120,
+    )
 
 
 @pytest.mark.parametrize(

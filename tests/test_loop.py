@@ -62,10 +62,18 @@ def test_halving_the_physics_step(wall_scenario):
 def test_divergence_stops_with_reason_and_keeps_samples():
     """An active spring (negative damping, no PC) leaves a small workspace: the run stops,
     says when and why, and keeps what it computed."""
-    s = load_scenario(WALL, ["environment.type=spring", "environment.damping=-100",
-                             "environment.stiffness=1e5", "hand.enabled=false",
-                             "device.workspace=0.01", "device.force_limit=1e4",
-                             "initial.velocity=[0, 0, 0.01]"])  # fmt: skip
+    s = load_scenario(
+        WALL,
+        [
+            "environment.type=spring",
+            "environment.damping=-100",
+            "environment.stiffness=1e5",
+            "hand.enabled=false",
+            "device.workspace=0.01",
+            "device.force_limit=1e4",
+            "initial.velocity=[0, 0, 0.01]",
+        ],
+    )
     r = simulate(s, "none")
     assert r.diverged is not None and "left the workspace" in r.diverged and "t = " in r.diverged
     assert 10 < len(r.t) < s.num_samples
@@ -73,3 +81,41 @@ def test_divergence_stops_with_reason_and_keeps_samples():
     assert np.all(np.abs(r.x_true) < 0.01)
     # The same spring with the predictive PC stays bounded for the whole run.
     assert simulate(s, "predictive").diverged is None
+
+
+@pytest.mark.parametrize("variant", ["none", "predictive"])
+def test_batch_is_bit_identical_to_single_runs(variant):
+    """One implementation: copies stepped together by mujoco.batch, with per-copy wall
+    stiffness and device damping, give exactly the single-run arrays."""
+    from hapticsim.loop import simulate_batch
+    from hapticsim.scenario import with_changes
+
+    base = load_scenario(WALL, ["duration=0.3"])
+    copies = [
+        with_changes(base, **{"environment.stiffness": k, "device.damping": b, "name": f"p{i}"})
+        for i, (k, b) in enumerate([(1.2e5, 9.0), (6e4, 9.0), (2e5, 1.0)])
+    ]
+    for s, rb in zip(copies, simulate_batch(copies, variant, nthread=2), strict=True):
+        assert rb == simulate(s, variant)
+
+
+def test_batch_cuts_a_diverged_copy():
+    from hapticsim.loop import simulate_batch
+    from hapticsim.scenario import with_changes
+
+    s = load_scenario(
+        WALL,
+        [
+            "environment.type=spring",
+            "environment.stiffness=1e5",
+            "hand.enabled=false",
+            "device.workspace=0.01",
+            "device.force_limit=1e4",
+            "initial.velocity=[0, 0, 0.01]",
+        ],
+    )
+    copies = [with_changes(s, **{"environment.damping": b}) for b in (-100.0, 50.0)]
+    bad, good = simulate_batch(copies, "none", nthread=1)
+    single = simulate(copies[0], "none")
+    assert bad.diverged is not None and len(bad.t) == len(single.t)
+    assert good.diverged is None and len(good.t) == s.num_samples

@@ -29,8 +29,11 @@ def test_device_apparent_masses_and_limits(wall_scenario):
 
 
 def test_overrides_reach_the_model():
-    p = Plant(load_scenario(WALL, ["device.damping=4.0", "device.frictionloss=0.0",
-                                   "physics.timestep=5.0e-5"]))  # fmt: skip
+    p = Plant(
+        load_scenario(
+            WALL, ["device.damping=4.0", "device.frictionloss=0.0", "physics.timestep=5.0e-5"]
+        )
+    )
     m = p.model
     dev = [m.joint(a).dofadr[0] for a in "xyz"]
     np.testing.assert_allclose(m.dof_damping[dev], 4.0)
@@ -54,7 +57,7 @@ def test_setpoint_is_followed_in_physics(wall_scenario):
     for k in range(1, 200):
         p.apply((0.0, 0.0, 0.0))
         p.advance()
-        act = p.data.act[p.model.actuator_actadr[p._arm[2]]]
+        act = p.data.act[p.model.actuator_actadr[p.layout.arm[2]]]
         assert act == pytest.approx(p.script.position(k * s.sample_period)[2], abs=1e-12)
 
 
@@ -64,16 +67,23 @@ def _mechanical_energy(p: Plant) -> float:
     m, d = p.model, p.data
     mujoco.mj_forward(m, d)
     arm = 0.0
-    for i, a in enumerate(p._arm):
-        q = d.qpos[p._hand_qadr[i]]
+    for i, a in enumerate(p.layout.arm):
+        q = d.qpos[p.layout.hand_qadr[i]]
         arm += 0.5 * p.scenario.hand.arm_stiffness * (q - d.act[m.actuator_actadr[a]]) ** 2
     return float(d.energy[0] + d.energy[1] + arm)
 
 
 def test_motors_off_device_and_hand_dissipate():
     """With the motors off and the set-point held, device + hand lose energy every sample."""
-    s = load_scenario(WALL, ["environment.type=free", "hand.setpoint=[]", "duration=0.5",
-                             "initial.velocity=[0.1, -0.2, 0.3]"])  # fmt: skip
+    s = load_scenario(
+        WALL,
+        [
+            "environment.type=free",
+            "hand.setpoint=[]",
+            "duration=0.5",
+            "initial.velocity=[0.1, -0.2, 0.3]",
+        ],
+    )
     p = Plant(s)
     p.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     energy = [_mechanical_energy(p)]
@@ -100,6 +110,17 @@ def test_sampled_side_never_imports_the_simulator(module):
             imported |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             imported.add(("." * node.level) + (node.module or ""))
-    allowed = {"__future__", "math", "dataclasses", "typing", "collections", "numpy",
-               ".vec", ".encoder", ".environment", ".passivity", "collections.abc"}  # fmt: skip
+    allowed = {
+        "__future__",
+        "math",
+        "dataclasses",
+        "typing",
+        "collections",
+        "numpy",
+        ".vec",
+        ".encoder",
+        ".environment",
+        ".passivity",
+        "collections.abc",
+    }
     assert imported <= allowed, imported - allowed

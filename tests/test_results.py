@@ -21,8 +21,9 @@ def _result(E_true, E_min, f):
     K = len(E_true)
     z = np.zeros((K, 3))
     zk = np.zeros(K)
-    return RunResult("s", "v", np.arange(K) * 1e-3, z, z, f, z, zk, zk, zk, np.array(E_true),
-                     np.array(E_min))  # fmt: skip
+    return RunResult(
+        "s", "v", np.arange(K) * 1e-3, z, z, f, z, zk, zk, zk, np.array(E_true), np.array(E_min)
+    )
 
 
 def test_intra_sample_cases():

@@ -63,9 +63,16 @@ def test_file_errors(tmp_path):
 
 
 def test_overrides_reach_every_key():
-    s = load_scenario(WALL, ["hand.enabled=false", "initial.velocity=[0, 0, -0.1]",
-                             "encoder.resolution=0", "environment.stiffness=9e4",
-                             "passivity.max_damping=null"])  # fmt: skip
+    s = load_scenario(
+        WALL,
+        [
+            "hand.enabled=false",
+            "initial.velocity=[0, 0, -0.1]",
+            "encoder.resolution=0",
+            "environment.stiffness=9e4",
+            "passivity.max_damping=null",
+        ],
+    )
     assert not s.hand.enabled and s.initial.velocity == (0.0, 0.0, -0.1)
     assert s.encoder.resolution == 0.0 and s.environment.stiffness == 9e4
     assert s.passivity.max_damping is None

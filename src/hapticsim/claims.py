@@ -82,42 +82,63 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     out = []
 
     n_old = len(b_old.separations)
-    out.append(_claim(
-        "fig5.oscillation", "Fig. 5",
-        "the system is unstable, resulting in an oscillation",
-        n_old, "bounces", f">= {MIN_SUSTAINED_BOUNCES}, never settling",
-        n_old >= MIN_SUSTAINED_BOUNCES and b_old.settled is None,
-        "separations of the old-PO/PC run within the analysis window; no contact lasts "
-        "analysis.settle_time",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig5.oscillation",
+            "Fig. 5",
+            "the system is unstable, resulting in an oscillation",
+            n_old,
+            "bounces",
+            f">= {MIN_SUSTAINED_BOUNCES}, never settling",
+            n_old >= MIN_SUSTAINED_BOUNCES and b_old.settled is None,
+            "separations of the old-PO/PC run within the analysis window; no contact lasts "
+            "analysis.settle_time",
+        )
+    )
     h = b_old.heights
     ratio = (h[-1] / h[-4]) ** (1 / 3) if len(h) >= 4 else float("nan")
-    out.append(_claim(
-        "fig5.no_decay", "Fig. 5",
-        "contacts keep coming and their amplitude does not decay",
-        ratio, "height ratio per bounce", f">= {MIN_PER_BOUNCE_RATIO} (last 4 bounces)",
-        len(h) >= 4 and ratio >= MIN_PER_BOUNCE_RATIO and h[-1] > scenario.analysis.separation,
-        "geometric mean ratio of successive bounce heights over the last four bounces (a limit "
-        "cycle gives 1, a decaying oscillation less); the last bounce must exceed the separation",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig5.no_decay",
+            "Fig. 5",
+            "contacts keep coming and their amplitude does not decay",
+            ratio,
+            "height ratio per bounce",
+            f">= {MIN_PER_BOUNCE_RATIO} (last 4 bounces)",
+            len(h) >= 4 and ratio >= MIN_PER_BOUNCE_RATIO and h[-1] > scenario.analysis.separation,
+            "geometric mean ratio of successive bounce heights over the last four bounces (a limit "
+            "cycle gives 1, a decaying oscillation less); the last bounce must exceed the "
+            "separation",
+        )
+    )
     w_old_min = float(old.W_old.min())
-    out.append(_claim(
-        "fig5.po_positive", "Fig. 5(c)",
-        "the measured energy level (PO value) remains positive",
-        w_old_min * 1e3, "mJ (min W_old)", ">= -1e-9 mJ",
-        w_old_min >= -1e-12,
-        "minimum of the 2002 observer W_old over the old-PO/PC run",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig5.po_positive",
+            "Fig. 5(c)",
+            "the measured energy level (PO value) remains positive",
+            w_old_min * 1e3,
+            "mJ (min W_old)",
+            ">= -1e-9 mJ",
+            w_old_min >= -1e-12,
+            "minimum of the 2002 observer W_old over the old-PO/PC run",
+        )
+    )
     first_sep = b_old.episodes[0].end if b_old.episodes and b_old.episodes[0].separated else None
     w6 = float(old.W_sampled[first_sep]) if first_sep is not None else float("nan")
-    out.append(_claim(
-        "fig6.negative_after_first_bounce", "Fig. 6",
-        "the new passivity measure becomes negative after the first bounce",
-        w6 * 1e3, "mJ (W_sampled at the first separation)", f"< -{ENERGY_DIP_TOL * 1e3:g} mJ",
-        w6 < -ENERGY_DIP_TOL,
-        "eq. (5) computed on the recorded old-PO/PC run, at the sample the handle first leaves "
-        "the wall by more than analysis.separation",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig6.negative_after_first_bounce",
+            "Fig. 6",
+            "the new passivity measure becomes negative after the first bounce",
+            w6 * 1e3,
+            "mJ (W_sampled at the first separation)",
+            f"< -{ENERGY_DIP_TOL * 1e3:g} mJ",
+            w6 < -ENERGY_DIP_TOL,
+            "eq. (5) computed on the recorded old-PO/PC run, at the sample the handle first leaves "
+            "the wall by more than analysis.separation",
+        )
+    )
     stabilised = (
         ("fig7", "Fig. 7", sampled, b_s, "we could stabilize the system with about four bounces"),
         ("fig8", "Fig. 8", pred, b_p, "similar stable contact with Fig. 7 was achieved"),
@@ -125,52 +146,81 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     lo, hi = ABOUT_FOUR
     for key, fig, run, b, words in stabilised:
         n = len(b.separations)
-        out.append(_claim(
-            f"{key}.stabilised", fig, words,
-            n, "bounces", f"{lo}-{hi}, then continuous contact",
-            lo <= n <= hi and b.settled is not None,
-            f"separations of the {run.variant} run before a contact lasting analysis.settle_time",
-        ))  # fmt: skip
+        out.append(
+            _claim(
+                f"{key}.stabilised",
+                fig,
+                words,
+                n,
+                "bounces",
+                f"{lo}-{hi}, then continuous contact",
+                lo <= n <= hi and b.settled is not None,
+                f"separations of the {run.variant} run before a contact lasting "
+                "analysis.settle_time",
+            )
+        )
     dips = [_dip_at_end(sampled, c) for c in b_s.separations]
     frac = float(np.mean(dips)) if dips else float("nan")
-    out.append(_claim(
-        "fig7.dips_each_bounce", "Fig. 7(c)",
-        "the actual energy value crossed down to negative values at the end of each bounce",
-        frac, "fraction of bounces", "= 1 (every bounce)",
-        bool(dips) and all(dips),
-        f"bounces of the sampled-PO/PC run in which E_true falls below -{ENERGY_DIP_TOL * 1e6:g} "
-        "µJ in the second half of the contact or the sample after it",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig7.dips_each_bounce",
+            "Fig. 7(c)",
+            "the actual energy value crossed down to negative values at the end of each bounce",
+            frac,
+            "fraction of bounces",
+            "= 1 (every bounce)",
+            bool(dips) and all(dips),
+            "bounces of the sampled-PO/PC run in which E_true falls below "
+            f"-{ENERGY_DIP_TOL * 1e6:g} µJ in the second half of the contact or the sample "
+            "after it",
+        )
+    )
     e7, e8 = float(sampled.E_true.min()), float(pred.E_true.min())
-    out.append(_claim(
-        "fig8.above_zero_literal", "Fig. 8",
-        "we could make the actual energy value stay above zero (taken literally)",
-        e8 * 1e3, "mJ (min E_true)", f">= -{ENERGY_DIP_TOL * 1e3:g} mJ",
-        e8 >= -ENERGY_DIP_TOL,
-        "minimum of the true port energy of the predictive run, with the same 1 µJ tolerance "
-        "that makes Fig. 7's dips count as crossing zero",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig8.above_zero_literal",
+            "Fig. 8",
+            "we could make the actual energy value stay above zero (taken literally)",
+            e8 * 1e3,
+            "mJ (min E_true)",
+            f">= -{ENERGY_DIP_TOL * 1e3:g} mJ",
+            e8 >= -ENERGY_DIP_TOL,
+            "minimum of the true port energy of the predictive run, with the same 1 µJ tolerance "
+            "that makes Fig. 7's dips count as crossing zero",
+        )
+    )
     ratio = e7 / e8 if e8 < 0 else float("inf")
-    out.append(_claim(
-        "fig8.above_zero", "Figs. 7-8",
-        "the actual energy stays above zero, while in Fig. 7 it crossed down to negative values",
-        ratio, "x (Fig. 7 worst dip / Fig. 8 worst dip)", f">= {MIN_DIP_RATIO:g}",
-        e7 < -ENERGY_DIP_TOL and ratio >= MIN_DIP_RATIO,
-        "min E_true of the sampled-PO/PC run over min E_true of the predictive run: the "
-        "predictive run's worst dip is an order of magnitude below the one the paper shows "
-        "crossing zero",
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "fig8.above_zero",
+            "Figs. 7-8",
+            "the actual energy stays above zero, while in Fig. 7 it crossed down to negative "
+            "values",
+            ratio,
+            "x (Fig. 7 worst dip / Fig. 8 worst dip)",
+            f">= {MIN_DIP_RATIO:g}",
+            e7 < -ENERGY_DIP_TOL and ratio >= MIN_DIP_RATIO,
+            "min E_true of the sampled-PO/PC run over min E_true of the predictive run: the "
+            "predictive run's worst dip is an order of magnitude below the one the paper shows "
+            "crossing zero",
+        )
+    )
     cases = {v: intra_sample_cases(runs[v]) for v in ("old", "sampled", "predictive")}
     hidden = sum(c["hidden"] for c in cases.values())
-    out.append(_claim(
-        "sec4.hidden_activity", "Sec. IV / Fig. 4",
-        "a sample can be sampled passive yet continuous active (power and energy go negative "
-        "between sample times)",
-        hidden, "samples (old + sampled + predictive runs)", ">= 1",
-        hidden >= 1,
-        "intervals whose true energy dips below its start inside the sample but ends above it; "
-        "per run: " + "; ".join(f"{v} {c}" for v, c in cases.items()),
-    ))  # fmt: skip
+    out.append(
+        _claim(
+            "sec4.hidden_activity",
+            "Sec. IV / Fig. 4",
+            "a sample can be sampled passive yet continuous active (power and energy go negative "
+            "between sample times)",
+            hidden,
+            "samples (old + sampled + predictive runs)",
+            ">= 1",
+            hidden >= 1,
+            "intervals whose true energy dips below its start inside the sample but ends above it; "
+            "per run: " + "; ".join(f"{v} {c}" for v, c in cases.items()),
+        )
+    )
     return out
 
 

@@ -40,8 +40,9 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
-def contact_figure(r: RunResult, scenario: Any, title: str, energies: Sequence[str],
-                   path: Path) -> Path:  # fmt: skip
+def contact_figure(
+    r: RunResult, scenario: Any, title: str, energies: Sequence[str], path: Path
+) -> Path:
     """(a) handle height above the wall, (b) force, (c) the named energies, in the paper's
     three-panel layout."""
     t, height, force, pc, k = _along_wall(r, scenario)
@@ -90,8 +91,11 @@ def energy_figure(r: RunResult, scenario: Any, title: str, path: Path) -> Path:
 def section4_figure(runs: dict[str, RunResult], path: Path) -> Path:
     """Section IV / Fig. 4: the sample intervals of each run in the three cases."""
     cases = ("passive", "active", "hidden")
-    names = {"passive": "(a) passive in both", "active": "(b) active in both",
-             "hidden": "(c) continuous-active,\nsampled-passive"}  # fmt: skip
+    names = {
+        "passive": "(a) passive in both",
+        "active": "(b) active in both",
+        "hidden": "(c) continuous-active,\nsampled-passive",
+    }
     variants = list(runs)
     counts = {v: intra_sample_cases(r) for v, r in runs.items()}
     fig, ax = plt.subplots(figsize=(7, 3.6))
@@ -100,8 +104,13 @@ def section4_figure(runs: dict[str, RunResult], path: Path) -> Path:
         y = [max(counts[v][c], 0.5) for c in cases]
         bars = ax.bar(np.arange(3) + i * w, y, w, color=COLORS.get(v, "k"), label=v)
         for b, c in zip(bars, cases, strict=True):
-            ax.annotate(str(counts[v][c]), (b.get_x() + w / 2, b.get_height()), ha="center",
-                        va="bottom", fontsize=7)  # fmt: skip
+            ax.annotate(
+                str(counts[v][c]),
+                (b.get_x() + w / 2, b.get_height()),
+                ha="center",
+                va="bottom",
+                fontsize=7,
+            )
     ax.set_yscale("log")
     ax.set_xticks(np.arange(3) + 0.4 - w / 2, [names[c] for c in cases], fontsize=8)
     ax.set_ylabel("sample intervals carrying force")

@@ -2,12 +2,16 @@
 sample at the encoders and the motors.
 
 Sample k at ``t_k = k T``: the computer reads the counts, outputs a command, the plant holds it
-for ``steps_per_sample`` physics steps (ZOH) up to ``t_{k+1}``.
+for ``steps_per_sample`` physics steps (ZOH) up to ``t_{k+1}``. The same loop runs one copy
+(:class:`~hapticsim.plant.Plant`, floats) or a batch (:class:`~hapticsim.plant.BatchPlant`,
+arrays with a batch axis): the computer, the VE and the observers are the same code.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -16,26 +20,74 @@ from .computer import HapticComputer
 from .encoder import Encoder
 from .environment import make_environment
 from .passivity import PassivityController, PCSettings
-from .plant import Plant
-from .results import RunResult
+from .plant import BatchPlant, Plant
+from .results import ARRAYS, RunResult
 from .scenario import Scenario
 
 _PROGRESS_EVERY = 200  # samples between progress-bar updates (an update costs ~µs)
 
 
-def make_computer(s: Scenario, variant: str) -> HapticComputer:
-    """The sampled side for a scenario and a PO/PC variant."""
+def _batched_environment(scenarios: Sequence[Scenario]) -> Any:
+    """The environment section with each value that differs between copies as a (B,) array."""
+    first = scenarios[0].environment
+    out = {}
+    for name in ("type", "normal", "offset", "stiffness", "damping", "anchor"):
+        values = [getattr(s.environment, name) for s in scenarios]
+        same = all(v == values[0] for v in values)
+        out[name] = values[0] if same else np.array(values, dtype=float).T
+    return SimpleNamespace(**out) if len(scenarios) > 1 else first
+
+
+def make_computer(s: Scenario | Sequence[Scenario], variant: str) -> HapticComputer:
+    """The sampled side for a scenario (or the copies of a batch) and a PO/PC variant."""
+    group = [s] if isinstance(s, Scenario) else list(s)
+    first = group[0]
     settings = PCSettings(
         variant=variant,
-        sample_period=s.sample_period,
-        force_limit=s.device.force_limit,
-        max_damping=s.passivity.max_damping,
-        max_force=s.passivity.max_force,
+        sample_period=first.sample_period,
+        force_limit=first.device.force_limit,
+        max_damping=first.passivity.max_damping,
+        max_force=first.passivity.max_force,
     )
     return HapticComputer(
-        Encoder(s.encoder.resolution),
-        make_environment(s.environment, s.sample_period),
+        Encoder(first.encoder.resolution),
+        make_environment(_batched_environment(group), first.sample_period),
         PassivityController(settings),
+    )
+
+
+def _closed_loop(plant: Plant | BatchPlant, computer: HapticComputer, K: int, bar: tqdm):
+    """Run K samples; returns (rows, reason the loop stopped early or None). A row holds the
+    sample's values in :data:`~hapticsim.results.ARRAYS` order (after ``t``)."""
+    pc = computer.passivity
+    rows: list[tuple] = []
+    append = rows.append
+    computer.reset(plant.read_encoders())
+    for k in range(K):
+        command, x, f, f_pc = computer.step(plant.read_encoders())
+        tr = plant.truth
+        append((tr.x, x, f, f_pc, pc.W_sampled, pc.W_old, pc.W_pred, tr.energy, tr.energy_min))
+        if k == K - 1:
+            break
+        plant.apply(command)
+        stop = plant.advance()
+        if stop is not None:
+            return rows, stop
+        if k % _PROGRESS_EVERY == 0:
+            bar.update(_PROGRESS_EVERY if k else 1)
+    return rows, None
+
+
+def _columns(rows: list[tuple]) -> dict[str, np.ndarray]:
+    """Rows -> arrays with the sample axis first: (K, 3) and (K,) for one run, (K, 3, B) and
+    (K, B) for a batch."""
+    return {name: np.array([r[i] for r in rows], dtype=float) for i, name in enumerate(ARRAYS[1:])}
+
+
+def _bar(s: Scenario, variant: str, progress: bool, copies: int = 1) -> tqdm:
+    desc = f"{s.name}/{variant}" + (f" x{copies}" if copies > 1 else "")
+    return tqdm(
+        total=s.num_samples, delay=1.0, unit="sample", desc=desc, disable=not progress, leave=False
     )
 
 
@@ -54,62 +106,11 @@ def simulate(
         raise ValueError("the plant was built for another scenario")
     else:
         plant.reset()
-    computer = make_computer(s, variant)
-    pc = computer.passivity
-    K = s.num_samples
-    rows: list[tuple] = []
-    append = rows.append
-    diverged = None
-    computer.reset(plant.read_encoders())
-    bar = tqdm(
-        total=K,
-        delay=1.0,
-        unit="sample",
-        desc=f"{s.name}/{variant}",
-        disable=not progress,
-        leave=False,
-    )
-    with bar:
-        for k in range(K):
-            command, x, f, f_pc = computer.step(plant.read_encoders())
-            truth = plant.truth
-            append(
-                (
-                    *truth.x,
-                    *x,
-                    *f,
-                    *f_pc,
-                    pc.W_sampled,
-                    pc.W_old,
-                    pc.W_pred,
-                    truth.energy,
-                    truth.energy_min,
-                )
-            )
-            if k == K - 1:
-                break
-            plant.apply(command)
-            diverged = plant.advance()
-            if diverged is not None:
-                break
-            if k % _PROGRESS_EVERY == 0:
-                bar.update(_PROGRESS_EVERY if k else 1)
-    a = np.array(rows, dtype=float).reshape(-1, 17)
-    col = lambda i, j=None: np.ascontiguousarray(a[:, i] if j is None else a[:, i:j])  # noqa: E731
+    with _bar(s, variant, progress) as bar:
+        rows, diverged = _closed_loop(plant, make_computer(s, variant), s.num_samples, bar)
+    cols = _columns(rows)
     return RunResult(
-        scenario=s.name,
-        variant=variant,
-        t=np.arange(len(a)) * s.sample_period,
-        x_true=col(0, 3),
-        x_enc=col(3, 6),
-        f_ve=col(6, 9),
-        f_pc=col(9, 12),
-        W_sampled=col(12),
-        W_old=col(13),
-        W_pred=col(14),
-        E_true=col(15),
-        E_min_intra=col(16),
-        diverged=diverged,
+        s.name, variant, np.arange(len(rows)) * s.sample_period, **cols, diverged=diverged
     )
 
 
@@ -119,3 +120,30 @@ def simulate_variants(
     """The same scenario (same hand script, same initial state) once per variant."""
     plant = Plant(s)
     return {v: simulate(s, v, progress, plant) for v in variants}
+
+
+def simulate_batch(
+    scenarios: Sequence[Scenario],
+    variant: str = "predictive",
+    nthread: int = 0,
+    progress: bool = False,
+) -> list[RunResult]:
+    """Run copies of a scenario that differ in :data:`~hapticsim.plant.BATCHABLE` keys
+    together, on ``nthread`` threads (0: all cores). Each copy's result is bit-identical to
+    what :func:`simulate` gives for it (the same physics, the same VE and observer code on a
+    batch axis; tested), and is cut where that copy diverged."""
+    s = scenarios[0]
+    plant = BatchPlant(scenarios, nthread)
+    with _bar(s, variant, progress, len(scenarios)) as bar:
+        rows, _ = _closed_loop(plant, make_computer(scenarios, variant), s.num_samples, bar)
+    cols = _columns(rows)
+    out = []
+    for b, sc in enumerate(scenarios):
+        n = min(len(rows), int(plant.good[b]))
+        per = {k: v[:n, ..., b] for k, v in cols.items()}
+        out.append(
+            RunResult(
+                sc.name, variant, np.arange(n) * sc.sample_period, **per, diverged=plant.reasons[b]
+            )
+        )
+    return out

@@ -9,16 +9,19 @@ each sample, Section IV of the seed paper) is kept here for analysis and never h
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
 import mujoco
+import mujoco.batch
 import numpy as np
 
 from .encoder import Encoder
 from .hand import AXES, SetpointScript, add_hand, balanced_hand_position
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario, ScenarioError, to_dict
 
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -102,6 +105,63 @@ class Truth(NamedTuple):
     energy_min: float
 
 
+@dataclass(frozen=True)
+class Layout:
+    """Where the device and the hand live in a compiled model's arrays."""
+
+    dev_qadr: tuple[int, int, int]
+    dev_vadr: tuple[int, int, int]
+    motor: tuple[int, int, int]
+    hand_qadr: tuple[int, ...] = ()
+    hand_vadr: tuple[int, ...] = ()
+    arm: tuple[int, ...] = ()
+    arm_actadr: tuple[int, ...] = ()
+
+    @classmethod
+    def of(cls, m: mujoco.MjModel, hand: bool) -> Layout:
+        def joints(prefix: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
+            ids = [m.joint(f"{prefix}{a}").id for a in AXES]
+            return tuple(int(m.jnt_qposadr[i]) for i in ids), tuple(
+                int(m.jnt_dofadr[i]) for i in ids
+            )
+
+        dq, dv = joints("")
+        motor = tuple(m.actuator(f"motor_{a}").id for a in AXES)
+        if not hand:
+            return cls(dq, dv, motor)  # type: ignore[arg-type]
+        hq, hv = joints("hand_")
+        arm = tuple(m.actuator(f"arm_{a}").id for a in AXES)
+        return cls(dq, dv, motor, hq, hv, arm, tuple(int(m.actuator_actadr[a]) for a in arm))  # type: ignore[arg-type]
+
+
+def initial_state(
+    s: Scenario, layout: Layout, qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray
+) -> None:
+    """Write the scenario's initial state into state vectors: the handle at
+    ``initial.position`` moving at ``initial.velocity``, the hand moving with it where its
+    springs balance, the arm's set-point at the script's start."""
+    x0 = np.asarray(s.initial.position, dtype=float)
+    v0 = np.asarray(s.initial.velocity, dtype=float)
+    qpos[list(layout.dev_qadr)] = x0
+    qvel[list(layout.dev_vadr)] = v0
+    if s.hand.enabled:
+        s0 = setpoint_script(s).position(0.0)
+        qpos[list(layout.hand_qadr)] = balanced_hand_position(s.hand, x0, v0, s0)
+        qvel[list(layout.hand_vadr)] = v0
+        act[list(layout.arm_actadr)] = s0
+
+
+def setpoint_script(s: Scenario) -> SetpointScript:
+    """The hand's set-point script (held at the initial position if it has no waypoints)."""
+    return SetpointScript.from_config(s.hand, s.initial.position)
+
+
+def _diverged(x: tuple, limit: float, t: float) -> str:
+    if not all(np.isfinite(x)):
+        return f"the state became non-finite at t = {t:.4f} s"
+    return f"the handle left the workspace (|x| > {limit:g} m) at t = {t:.4f} s"
+
+
 class Plant:
     """The device, the hand and their instruments, stepped one VE sample at a time.
 
@@ -112,23 +172,18 @@ class Plant:
         truth: the :class:`Truth` at the current sample.
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, model: mujoco.MjModel | None = None):
         self.scenario = scenario
-        self.model = build_model(scenario)
+        self.model = build_model(scenario) if model is None else model
         self.data = mujoco.MjData(self.model)
         self.encoder = Encoder(scenario.encoder.resolution)
         self.steps = scenario.steps_per_sample
-        m = self.model
-        self._dev_qadr = [int(m.jnt_qposadr[m.joint(a).id]) for a in AXES]
-        self._dev_vadr = [int(m.jnt_dofadr[m.joint(a).id]) for a in AXES]
-        self._motor = [m.actuator(f"motor_{a}").id for a in AXES]
-        self.home = handle_home(m)
+        self.layout = Layout.of(self.model, scenario.hand.enabled)
+        self._dev_qadr = self.layout.dev_qadr
+        self.home = handle_home(self.model)
         self._limit = scenario.device.workspace
         if scenario.hand.enabled:
-            self._hand_qadr = [int(m.jnt_qposadr[m.joint(f"hand_{a}").id]) for a in AXES]
-            self._hand_vadr = [int(m.jnt_dofadr[m.joint(f"hand_{a}").id]) for a in AXES]
-            self._arm = [m.actuator(f"arm_{a}").id for a in AXES]
-            self.script = SetpointScript.from_config(scenario.hand, scenario.initial.position)
+            self.script = setpoint_script(scenario)
             vel = self.script.sample_velocities(scenario.sample_period, scenario.num_samples)
             # The set-point velocity changes only in the samples around a waypoint: keep those.
             changed = np.any(np.diff(vel, axis=0, prepend=np.nan) != 0.0, axis=1)
@@ -138,25 +193,14 @@ class Plant:
     # --- state -------------------------------------------------------------------------------
 
     def reset(self) -> None:
-        """The scenario's initial state: handle at ``initial.position`` moving at
-        ``initial.velocity``, the hand moving with it where its springs balance."""
-        s, m, d = self.scenario, self.model, self.data
+        """Back to the scenario's initial state (see :func:`initial_state`)."""
+        m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        x0 = np.asarray(s.initial.position, dtype=float)
-        v0 = np.asarray(s.initial.velocity, dtype=float)
-        d.qpos[self._dev_qadr] = x0
-        d.qvel[self._dev_vadr] = v0
-        if s.hand.enabled:
-            s0 = self.script.position(0.0)
-            d.qpos[self._hand_qadr] = balanced_hand_position(s.hand, x0, v0, s0)
-            d.qvel[self._hand_vadr] = v0
-            for i, a in enumerate(self._arm):
-                d.act[m.actuator_actadr[a]] = s0[i]
+        initial_state(self.scenario, self.layout, d.qpos, d.qvel, d.act)
         mujoco.mj_forward(m, d)
         self._k = 0
         self._f = (0.0, 0.0, 0.0)
-        q = d.qpos
-        self.truth = Truth(tuple(float(q[i]) for i in self._dev_qadr), 0.0, 0.0)
+        self.truth = Truth(tuple(float(d.qpos[i]) for i in self._dev_qadr), 0.0, 0.0)
 
     @property
     def time(self) -> float:
@@ -173,7 +217,7 @@ class Plant:
         """Motor forces [N] on the axes, held until the next sample (ZOH). The sampled side
         saturates its commands at the device limit; MuJoCo's ctrlrange is the same limit."""
         ctrl = self.data.ctrl
-        for i, a in enumerate(self._motor):
+        for i, a in enumerate(self.layout.motor):
             ctrl[a] = command[i]
         # Force the device exerts on the VE port: minus what the motors exert on the device.
         self._f = (-command[0], -command[1], -command[2])
@@ -184,7 +228,7 @@ class Plant:
         t_start = d.time
         if self.scenario.hand.enabled and self._k in self._arm_schedule:
             v = self._arm_schedule[self._k]
-            for i, a in enumerate(self._arm):
+            for i, a in enumerate(self.layout.arm):
                 d.ctrl[a] = v[i]
         self._k += 1
         x = self.truth.x
@@ -227,9 +271,7 @@ class Plant:
         self.truth = Truth(x, energy + gain, energy + dip)
         lim = self._limit
         if not (abs(x[0]) < lim and abs(x[1]) < lim and abs(x[2]) < lim):
-            if not all(np.isfinite(x)):
-                return f"the state became non-finite at t = {d.time:.4f} s"
-            return f"the handle left the workspace (|x| > {lim:g} m) at t = {d.time:.4f} s"
+            return _diverged(x, lim, d.time)
         if d.time <= t_start:
             # MuJoCo resets the state (and the clock) when it meets a bad qpos/qvel/qacc.
             bad = [w.name[10:].lower() for w in _BAD_STATE if d.warning[w].number]
@@ -237,4 +279,139 @@ class Plant:
                 f"MuJoCo found a bad {'/'.join(bad) or 'state'} (numerical instability) and "
                 f"reset the simulation, in the sample after t = {t_start:.4f} s"
             )
+        return None
+
+
+# Scenario keys that may differ between the copies of one batch: the VE's gains (arrays on the
+# sampled side) and the physical parameters compiled into each copy's model.
+BATCHABLE = frozenset(
+    {
+        "environment.stiffness",
+        "environment.damping",
+        "environment.offset",
+        "device.damping",
+        "device.frictionloss",
+        "device.armature",
+        "hand.grasp_stiffness",
+        "hand.grasp_damping",
+        "hand.mass",
+        "hand.arm_stiffness",
+        "hand.arm_damping",
+        "name",
+        "description",
+    }
+)
+
+
+def batch_key(s: Scenario) -> tuple:
+    """What copies of one batch must share: every scenario value not in :data:`BATCHABLE`."""
+    flat = _flatten(to_dict(s))
+    return tuple(sorted((k, repr(v)) for k, v in flat.items() if k not in BATCHABLE))
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+class BatchPlant:
+    """``B`` copies of the plant stepped together by ``mujoco.batch`` (threads over copies),
+    behind the same boundary as :class:`Plant`: counts out and commands in once per sample,
+    as arrays of shape (3, B). The copies may differ in the :data:`BATCHABLE` keys.
+
+    A copy that diverges keeps being stepped (cheaply) but is cut at its last good sample:
+    ``good[b]`` samples are valid and ``reasons[b]`` says why it stopped.
+    """
+
+    def __init__(self, scenarios: Sequence[Scenario], nthread: int = 0):
+        if len({batch_key(s) for s in scenarios}) != 1:
+            raise ValueError(
+                "the copies of a batch may differ only in " + ", ".join(sorted(BATCHABLE))
+            )
+        self.scenarios = list(scenarios)
+        s = self.scenario = scenarios[0]
+        cache: dict[str, mujoco.MjModel] = {}
+        models = []
+        for sc in scenarios:
+            key = repr((sc.device, sc.hand))
+            if key not in cache:
+                cache[key] = build_model(sc)
+            models.append(cache[key])
+        self.batch = mujoco.batch.Batch(models[0], nsim=len(scenarios), nthread=nthread)
+        if len(cache) > 1:
+            self.batch.set_models(models)
+        self.size = len(scenarios)
+        self.encoder = Encoder(s.encoder.resolution)
+        self.steps = s.steps_per_sample
+        self.layout = Layout.of(models[0], s.hand.enabled)
+        self._limit = s.device.workspace
+        self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
+        self._act, self._ctrl = self.batch.bind("act"), self.batch.bind("ctrl")
+        self._time = self.batch.bind("time")
+        if s.hand.enabled:
+            self._arm_vel = np.stack(
+                [
+                    setpoint_script(sc).sample_velocities(s.sample_period, s.num_samples)
+                    for sc in scenarios
+                ]
+            )
+        self._record: dict | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Every copy back to its scenario's initial state."""
+        self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        for b, sc in enumerate(self.scenarios):
+            initial_state(sc, self.layout, self._qpos[b], self._qvel[b], self._act[b])
+        self.batch.forward()
+        self._k = 0
+        self._f = np.zeros((3, self.size))
+        x = self._qpos[:, list(self.layout.dev_qadr)].T.copy()
+        self.truth = Truth(x, np.zeros(self.size), np.zeros(self.size))
+        self.good = np.full(self.size, self.scenario.num_samples)
+        self.reasons: list[str | None] = [None] * self.size
+
+    def read_encoders(self) -> tuple:
+        """Encoder counts, (3, B)."""
+        return self.encoder.counts(self.truth.x)
+
+    def apply(self, command: tuple) -> None:
+        """Motor forces [N], a (B,) array per axis, held for one sample (ZOH)."""
+        cmd = np.stack(command)
+        self._ctrl[:, list(self.layout.motor)] = cmd.T
+        self._f = -cmd
+
+    def advance(self) -> str | None:
+        """Step every copy one sample; returns a reason only when every copy has diverged."""
+        if self.scenario.hand.enabled:
+            self._ctrl[:, list(self.layout.arm)] = self._arm_vel[:, self._k, :]
+        self._k += 1
+        t_before = self._time.copy()
+        self._record = self.batch.rollout(self.steps, record=("qpos",), out=self._record)
+        q = self._record["qpos"][:, :, list(self.layout.dev_qadr)]  # (B, steps, 3)
+        x0, f = self.truth.x, self._f
+        # Port energy at each physics step relative to the sample's start (Section IV).
+        e = np.einsum("bni,ib->bn", q - x0.T[:, None, :], f)
+        x = q[:, -1, :].T.copy()
+        energy = self.truth.energy
+        self.truth = Truth(
+            x, energy + np.sum(f * (x - x0), axis=0), energy + np.minimum(e.min(axis=1), 0.0)
+        )
+        bad = ~np.all(np.abs(x) < self._limit, axis=0) | (self._time <= t_before)
+        for b in np.flatnonzero(bad & (self.good == self.scenario.num_samples)):
+            self.good[b] = self._k
+            if self._time[b] <= t_before[b]:
+                self.reasons[b] = (
+                    "MuJoCo found a bad state (numerical instability) in the sample after "
+                    f"t = {t_before[b]:.4f} s"
+                )
+            else:
+                self.reasons[b] = _diverged(tuple(x[:, b]), self._limit, float(self._time[b]))
+        if np.all(self.good < self.scenario.num_samples):
+            return "every copy diverged"
         return None

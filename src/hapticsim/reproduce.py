@@ -45,11 +45,13 @@ def resolution_sweep(s: Scenario, resolutions=RESOLUTIONS) -> list[dict]:
     for res in resolutions:
         sr = with_changes(s, **{"encoder.resolution": res})
         runs = simulate_variants(sr, ("old", "sampled", "predictive"))
-        table.append({
-            "resolution_m": res,
-            "claims": {c.id: c.holds for c in evaluate(runs, sr)},
-            "min_E_true_J": {v: float(r.E_true.min()) for v, r in runs.items()},
-        })  # fmt: skip
+        table.append(
+            {
+                "resolution_m": res,
+                "claims": {c.id: c.holds for c in evaluate(runs, sr)},
+                "min_E_true_J": {v: float(r.E_true.min()) for v, r in runs.items()},
+            }
+        )
     return table
 
 
@@ -62,27 +64,45 @@ def reproduce(out: Path, s: Scenario | None = None) -> Reproduction:
     for v, r in runs.items():
         r.save(out / "runs" / f"{v}.npz")
     k_kn = s.environment.stiffness / 1e3
-    figures.contact_figure(runs[FIGURE_VARIANTS["fig5"]], s,
-                           f"Fig. 5: contact with the previous PO/PC, K = {k_kn:g} kN/m",
-                           ["W_old"], out / "fig5.png")  # fmt: skip
-    figures.energy_figure(runs[FIGURE_VARIANTS["fig6"]], s,
-                          "Fig. 6: new sampled-time passivity measure for the run of Fig. 5",
-                          out / "fig6.png")  # fmt: skip
-    figures.contact_figure(runs[FIGURE_VARIANTS["fig7"]], s,
-                           f"Fig. 7: sampled-time measure (eq. 5) as PO and PC, K = {k_kn:g} kN/m",
-                           ["W_sampled", "E_true"], out / "fig7.png")  # fmt: skip
-    figures.contact_figure(runs[FIGURE_VARIANTS["fig8"]], s,
-                           f"Fig. 8: new PO/PC (eqs. 7, 9), K = {k_kn:g} kN/m",
-                           ["W_pred", "W_sampled", "E_true"], out / "fig8.png")  # fmt: skip
+    figures.contact_figure(
+        runs[FIGURE_VARIANTS["fig5"]],
+        s,
+        f"Fig. 5: contact with the previous PO/PC, K = {k_kn:g} kN/m",
+        ["W_old"],
+        out / "fig5.png",
+    )
+    figures.energy_figure(
+        runs[FIGURE_VARIANTS["fig6"]],
+        s,
+        "Fig. 6: new sampled-time passivity measure for the run of Fig. 5",
+        out / "fig6.png",
+    )
+    figures.contact_figure(
+        runs[FIGURE_VARIANTS["fig7"]],
+        s,
+        f"Fig. 7: sampled-time measure (eq. 5) as PO and PC, K = {k_kn:g} kN/m",
+        ["W_sampled", "E_true"],
+        out / "fig7.png",
+    )
+    figures.contact_figure(
+        runs[FIGURE_VARIANTS["fig8"]],
+        s,
+        f"Fig. 8: new PO/PC (eqs. 7, 9), K = {k_kn:g} kN/m",
+        ["W_pred", "W_sampled", "E_true"],
+        out / "fig8.png",
+    )
     figures.section4_figure(runs, out / "section4.png")
     figures.resolution_figure(table, out / "resolution.png")
-    write_json(out / "claims.json", {
-        "scenario": s.name,
-        "source": s.source,
-        "figure_variants": FIGURE_VARIANTS,
-        "claims": [c.as_dict() for c in claims],
-        "resolution_sweep": table,
-    })  # fmt: skip
+    write_json(
+        out / "claims.json",
+        {
+            "scenario": s.name,
+            "source": s.source,
+            "figure_variants": FIGURE_VARIANTS,
+            "claims": [c.as_dict() for c in claims],
+            "resolution_sweep": table,
+        },
+    )
     return Reproduction(s, runs, claims, table)
 
 
