@@ -1,4 +1,4 @@
-"""Command line: ``hapticsim run``, ``hapticsim validate``, ``hapticsim reproduce``.
+"""Command line: ``hapticsim run``, ``validate``, ``reproduce``, ``sweep``.
 
 Bad input (a scenario file, a ``--set``, a variant name, an output folder) prints one line
 ``hapticsim: error: ...`` naming the file, the key and the allowed range, and exits with 2;
@@ -120,6 +120,25 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(a: argparse.Namespace) -> int:
+    from .sweep import sweep_command
+
+    if a.workers < 0:
+        raise UsageError(f"--workers: must be >= 0 (0: all cores), got {a.workers}")
+    if a.out:
+        _writable_dir(Path(a.out))
+    folder, info = sweep_command(a.sweep, a.out, a.workers, a.dask, progress=not a.quiet)
+    for v, row in info["summary"].items():
+        print(
+            f"{v:<11} passive {row['passive_fraction']:6.1%}  passive with device "
+            f"{row['passive_device_fraction']:6.1%}  stable {row['stable_fraction']:6.1%}  "
+            f"diverged {row['diverged_fraction']:6.1%}  ({row['points']} points)"
+        )
+    took = info["seconds"]
+    print(f"wrote {folder}/ (results.csv, map_*.png, zwidth.png, sweep.json) in {took:.1f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hapticsim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -150,6 +169,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default="out/reproduce", help="output folder (default: out/reproduce)"
     )
     rep.set_defaults(func=_cmd_reproduce)
+
+    sw = sub.add_parser("sweep", help="stability/passivity maps (Z-width) over a parameter grid")
+    sw.add_argument("sweep", help="sweep YAML file")
+    sw.add_argument("--out", default=None, help="output folder (default: out/sweeps/<name>)")
+    sw.add_argument("--workers", type=int, default=0, help="threads (default 0: all cores)")
+    sw.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="send the batches to a dask.distributed scheduler (optional extra)",
+    )
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
 
     val = sub.add_parser("validate", help="check a scenario without running it")
     scenario_args(val)

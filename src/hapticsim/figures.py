@@ -142,3 +142,100 @@ def resolution_figure(table: list[dict], path: Path) -> Path:
     fig.suptitle("Claims against encoder resolution", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+STABILITY_COLORS = {"stable": "tab:green", "oscillating": "tab:orange", "diverged": "tab:red"}
+_LABELS = {
+    "environment.stiffness": "wall stiffness K [N/m]",
+    "environment.damping": "wall damping B [N·s/m]",
+}
+
+
+def _colgate_line(ax, b: float | None, T: float, bvals: np.ndarray) -> None:
+    """Colgate & Schenkel's passivity boundary b = K T/2 + |B|, i.e. K = 2 (b - |B|) / T."""
+    if b is None:
+        return
+    B = np.linspace(bvals.min(), bvals.max(), 200)
+    K = 2 * (b - np.abs(B)) / T
+    ok = K > 0
+    ax.plot(K[ok], B[ok], "k--", lw=1.2, label=f"Colgate-Schenkel b = KT/2 + |B| (b = {b:g} N·s/m)")
+
+
+def stability_map(
+    rows: list[dict],
+    kkey: str,
+    bkey: str,
+    variant: str,
+    T: float,
+    b_device: float | None,
+    path: Path,
+    logx: bool = False,
+) -> Path:
+    """One variant's map over the first two sweep axes: colour = stability, filled marker =
+    the VE port passive, open ring = passive with the device's damping, cross = neither."""
+    k = np.array([float(r[kkey]) for r in rows])
+    b = np.array([float(r[bkey]) for r in rows])
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    for st, color in STABILITY_COLORS.items():
+        for kind, marker, face in (
+            ("passive", "o", color),
+            ("passive_device", "o", "none"),
+            ("neither", "x", color),
+        ):
+            sel = [r["stability"] == st and _kind(r) == kind for r in rows]
+            if not any(sel):
+                continue
+            style = {"color": color} if marker == "x" else {"facecolors": face, "edgecolors": color}
+            ax.scatter(
+                k[sel],
+                b[sel],
+                marker=marker,
+                s=28,
+                lw=1,
+                **style,
+                label=f"{st}, {kind.replace('_', ' with ')}",
+            )
+    _colgate_line(ax, b_device, T, b)
+    ax.set_xlabel(_LABELS.get(kkey, kkey))
+    ax.set_ylabel(_LABELS.get(bkey, bkey))
+    ax.set_title(f"Stability and passivity, PO/PC: {variant}", fontsize=10)
+    if logx:
+        ax.set_xscale("log")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _kind(r: dict) -> str:
+    if r["passive"] == "True":
+        return "passive"
+    if r["passive_device"] == "True":
+        return "passive_device"
+    return "neither"
+
+
+def zwidth_figure(
+    curves: dict[str, list[tuple[float, float]]],
+    T: float,
+    b_device: float | None,
+    path: Path,
+    logx: bool = False,
+) -> Path:
+    """Z-width: the largest passive K for each B, per variant."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    allb = []
+    for v, c in curves.items():
+        if c:
+            B, K = np.array(c).T
+            allb.extend(B)
+            ax.plot(K, B, "o-", color=COLORS.get(v, "k"), label=f"{v}: largest passive K")
+    if allb:
+        _colgate_line(ax, b_device, T, np.array(allb))
+    ax.set_xlabel(_LABELS["environment.stiffness"])
+    ax.set_ylabel(_LABELS["environment.damping"])
+    ax.set_title("Z-width: the passive region's boundary (VE port)", fontsize=10)
+    if logx:
+        ax.set_xscale("log")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -1,0 +1,106 @@
+"""Sweep throughput against a bare batched physics loop of the same model and batch size, in
+the same process.
+
+Throughput = simulated seconds x copies per wall second.
+- bare: ``Batch.step(nstep=N)`` once per sample, nothing else (the issue's baseline; the copies
+  then move freely, which costs MuJoCo's solver less than pressing on a wall);
+- replay: the same, but writing the sweep's recorded motor and hand commands each sample, so
+  the physics does exactly the sweep's work: the ratio against it is the loop's own overhead;
+- sweep: ``simulate_batch`` (the batched plant with the intra-sample energy meter, the VE,
+  all observers and the PC on a batch axis, the result arrays) plus ``classify`` per copy.
+Target (issue "Stability maps"): at least 0.8x, using all cores.
+
+Run: ``python benchmarks/bench_sweep.py [--copies 96] [--repeat 3]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from hapticsim import load_scenario
+from hapticsim.loop import simulate_batch
+from hapticsim.plant import BatchPlant, build_model
+from hapticsim.scenario import with_changes
+from hapticsim.sweep import classify, device_damping
+
+WALL = Path(__file__).resolve().parents[1] / "scenarios" / "excalibur_wall_120k.yaml"
+
+
+def copies(n: int):
+    base = load_scenario(WALL, ["duration=1.0"])
+    return [
+        with_changes(base, **{"environment.stiffness": k, "name": f"c{i}"})
+        for i, k in enumerate(np.geomspace(1e3, 3e5, n))
+    ]
+
+
+def bare(scen, nthread: int) -> float:
+    s = scen[0]
+    b = mujoco.batch.Batch(build_model(s), nsim=len(scen), nthread=nthread)
+    b.reset()
+    t0 = time.perf_counter()
+    for _ in range(s.num_samples - 1):
+        b.step(nstep=s.steps_per_sample)
+    return time.perf_counter() - t0
+
+
+def sweep(scen, nthread: int, variant: str) -> tuple[float, list]:
+    b_dev = device_damping(scen[0])
+    t0 = time.perf_counter()
+    runs = simulate_batch(scen, variant, nthread)
+    for r, s in zip(runs, scen, strict=True):
+        classify(r, s, 1e-3, b_dev)
+    return time.perf_counter() - t0, runs
+
+
+def replay(scen, nthread: int, runs) -> float:
+    """The bare loop driven open-loop by the commands the sweep's VE computed."""
+    p = BatchPlant(scen, nthread)
+    motor, arm = list(p.layout.motor), list(p.layout.arm)
+    cmd = -np.stack([r.f_ve for r in runs], axis=1)  # (K, B, 3)
+    ctrl, b, n = p._ctrl, p.batch, scen[0].steps_per_sample
+    t0 = time.perf_counter()
+    for k in range(scen[0].num_samples - 1):
+        ctrl[:, motor] = cmd[k]
+        ctrl[:, arm] = p._arm_vel[:, k, :]
+        b.step(nstep=n)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--copies", type=int, default=96)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=0, help="0: all cores")
+    a = ap.parse_args()
+    scen = copies(a.copies)
+    work = scen[0].duration * len(scen)
+    print(
+        f"{len(scen)} copies x {scen[0].duration:g} s, {scen[0].steps_per_sample} physics steps "
+        f"a sample, threads={a.threads or 'all'}"
+    )
+    for variant in ("none", "predictive"):
+        ratios, replays, rates = [], [], []
+        for _ in range(a.repeat):
+            tb = bare(scen, a.threads)
+            ts, runs = sweep(scen, a.threads, variant)
+            tr = replay(scen, a.threads, runs)
+            ratios.append(tb / ts)
+            replays.append(tr / ts)
+            rates.append(work / ts)
+        print(
+            f"{variant:>10}: sweep/bare = {statistics.median(ratios):.3f}x "
+            f"(min {min(ratios):.3f}); sweep/replay = {statistics.median(replays):.3f}x "
+            f"(min {min(replays):.3f}); {statistics.median(rates):.0f} copy-seconds per second"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,15 @@
+# How the VE's sample rate moves the stable and passive stiffness (the 120 kN/m wall scenario,
+# no PC and the predictive PC). Physics at 40 kHz so that every rate divides it (80 to 10
+# physics steps a sample).
+name: sample_rate
+base: ../excalibur_wall_120k.yaml
+duration: 1.0
+set:
+  physics.timestep: 2.5e-5
+  analysis.window: null
+axes:
+  - key: environment.stiffness
+    logspace: [3000.0, 300000.0, 12]
+  - key: sample_rate
+    values: [500.0, 1000.0, 2000.0, 4000.0]
+variants: [none, predictive]
