@@ -6,11 +6,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test reproduce lint format bench clean
+.PHONY: install demo test reproduce screenshot lint format bench clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet -c requirements.lock -e '.[dev]'
+	# rerun's viewer sends usage analytics unless told not to; this machine talks to no one.
+	$(BIN)/python -c "import hapticsim.viewer as v, subprocess; subprocess.run([v.rerun_executable(), 'analytics', 'disable'], check=True, capture_output=True)"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -26,6 +28,13 @@ test: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/hapticsim reproduce --out out/reproduce
 
+# The README's picture: the 120 kN/m comparison at t = 0.3 s (the viewer opens at the end of a
+# recording, so the recording ends at the chosen frame), rendered headless in Debian's chromium.
+SHOT_TIME ?= 0.3
+screenshot: $(STAMP)
+	$(BIN)/hapticsim compare scenarios/excalibur_wall_120k.yaml --set duration=$(SHOT_TIME) --rrd out/screenshot.rrd --quiet
+	$(BIN)/python -c "from hapticsim.webview import screenshot; print(screenshot('out/screenshot.rrd', 'docs/figures/compare.png'))"
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -36,6 +45,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_loop.py
+	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) out build dist .pytest_cache .ruff_cache .hypothesis

@@ -74,6 +74,30 @@ def main() -> None:
             f"(min {min(ratios):.3f}, max {max(ratios):.3f}); "
             f"real-time factor {statistics.median(rtf):.1f}x"
         )
+    logging_cost(max(2, args.repeat // 2))
+
+
+def logging_cost(repeat: int) -> None:
+    """Writing a rerun recording of a 10 s run, against simulating it."""
+    import tempfile
+
+    from hapticsim.viewer import write_recording
+
+    s = load_scenario(WALL, ["duration=10.0"])
+    plant = Plant(s)
+    ratios = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            r = simulate(s, "predictive", plant=plant)
+            t_sim = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            write_recording(s, {"predictive": r}, Path(tmp) / "r.rrd", model=plant.model)
+            ratios.append((time.perf_counter() - t0) / t_sim)
+    print(
+        f"rerun recording of a 10 s run: {statistics.median(ratios):.3f}x the simulation's time "
+        f"(min {min(ratios):.3f})"
+    )
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Command line: ``hapticsim run``, ``validate``, ``reproduce``, ``sweep``.
+"""Command line: ``hapticsim run``, ``compare``, ``validate``, ``reproduce``, ``sweep``.
 
 Bad input (a scenario file, a ``--set``, a variant name, an output folder) prints one line
 ``hapticsim: error: ...`` naming the file, the key and the allowed range, and exits with 2;
@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .loop import simulate
+from .loop import simulate_variants
 from .passivity import PC_VARIANTS
 from .results import summarize, write_json
 from .scenario import Scenario, ScenarioError, load_scenario, to_dict
@@ -32,30 +32,43 @@ def _variants(text: str) -> list[str]:
     return names
 
 
-def _writable_dir(path: Path) -> Path:
-    """Create ``path`` (and parents) or fail with a one-line reason."""
+def _writable_dir(path: Path, flag: str = "--out") -> Path:
+    """Create ``path`` (and parents) or fail with a one-line reason naming the option."""
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise UsageError(f"--out {path}: cannot create the folder ({e.strerror})") from None
+        raise UsageError(f"{flag} {path}: cannot create the folder ({e.strerror})") from None
     if not path.is_dir():
-        raise UsageError(f"--out {path}: not a folder")
+        raise UsageError(f"{flag} {path}: not a folder")
     probe = path / ".hapticsim-write-test"
     try:
         probe.write_text("")
         probe.unlink()
     except OSError as e:
-        raise UsageError(f"--out {path}: not writable ({e.strerror})") from None
+        raise UsageError(f"{flag} {path}: not writable ({e.strerror})") from None
     return path
 
 
-def run_scenario(s: Scenario, variants: Sequence[str], out: Path, progress: bool = True) -> dict:
+def _rrd_path(text: str) -> Path:
+    """A writable .rrd path (its folder is created), or a one-line error."""
+    p = Path(text)
+    if p.is_dir():
+        raise UsageError(f"--rrd {text}: is a folder")
+    if p.suffix != ".rrd":
+        raise UsageError(f"--rrd {text}: the file name must end in .rrd")
+    _writable_dir(p.parent, "--rrd")
+    return p
+
+
+def run_scenario(
+    s: Scenario, variants: Sequence[str], out: Path, progress: bool = True
+) -> tuple[dict, dict]:
     """Run each variant, write ``out/<name>/<variant>.npz`` and ``summary.json``; returns the
-    summary."""
+    summary and the runs."""
     folder = _writable_dir(out / s.name)
     summary = {"scenario": s.name, "source": s.source, "config": to_dict(s), "variants": {}}
-    for v in variants:
-        r = simulate(s, v, progress=progress)
+    runs = simulate_variants(s, variants, progress=progress)
+    for v, r in runs.items():
         r.save(folder / f"{v}.npz")
         summary["variants"][v] = summarize(r, s)
         if r.diverged:
@@ -64,7 +77,7 @@ def run_scenario(s: Scenario, variants: Sequence[str], out: Path, progress: bool
                 file=sys.stderr,
             )
     write_json(folder / "summary.json", summary)
-    return summary
+    return summary, runs
 
 
 def _print_summary(summary: dict) -> None:
@@ -87,10 +100,31 @@ def _print_summary(summary: dict) -> None:
 def _cmd_run(a: argparse.Namespace) -> int:
     s = load_scenario(a.scenario, a.set)
     variants = _variants(a.po)
-    summary = run_scenario(s, variants, Path(a.out), progress=not a.quiet)
+    rrd = _rrd_path(a.rrd) if a.rrd else None
+    summary, runs = run_scenario(s, variants, Path(a.out), progress=not a.quiet)
+    if rrd is not None:
+        from .viewer import write_recording
+
+        write_recording(s, runs, rrd)
     if not a.quiet:
         _print_summary(summary)
-        print(f"wrote {Path(a.out) / s.name}/")
+        print(f"wrote {Path(a.out) / s.name}/" + (f" and {rrd}" if rrd else ""))
+    return 0
+
+
+def _cmd_compare(a: argparse.Namespace) -> int:
+    from .viewer import spawn_viewer, write_recording
+
+    s = load_scenario(a.scenario, a.set)
+    variants = _variants(a.po)
+    rrd = _rrd_path(a.rrd or str(Path("out") / s.name / "compare.rrd"))
+    runs = simulate_variants(s, variants, progress=not a.quiet)
+    write_recording(s, runs, rrd)
+    if not a.quiet:
+        _print_summary({"variants": {v: summarize(r, s) for v, r in runs.items()}})
+        print(f"wrote {rrd} (open it with: rerun {rrd})")
+    if a.spawn:
+        spawn_viewer(rrd)
     return 0
 
 
@@ -161,8 +195,26 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated variants ({', '.join(PC_VARIANTS)}); default predictive",
     )
     run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("--rrd", default=None, metavar="FILE", help="also write a rerun recording")
     run.add_argument("--quiet", action="store_true", help="no progress bar or table")
     run.set_defaults(func=_cmd_run)
+
+    cmp_ = sub.add_parser("compare", help="PO/PC variants side by side in the rerun viewer")
+    scenario_args(cmp_)
+    cmp_.add_argument(
+        "--po", default=",".join(PC_VARIANTS), help="comma-separated variants (default: all)"
+    )
+    cmp_.add_argument(
+        "--rrd",
+        default=None,
+        metavar="FILE",
+        help="recording to write (default: out/<scenario name>/compare.rrd)",
+    )
+    cmp_.add_argument(
+        "--spawn", action="store_true", help="open the native viewer (needs a screen)"
+    )
+    cmp_.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    cmp_.set_defaults(func=_cmd_compare)
 
     rep = sub.add_parser("reproduce", help="redo the seed paper's Figs. 5-8 and check its claims")
     rep.add_argument(

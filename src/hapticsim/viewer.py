@@ -1,0 +1,276 @@
+"""Recordings for the rerun viewer: PO/PC variants side by side.
+
+One recording holds every variant of a scenario:
+
+- ``/variants/<name>/position`` handle position along the wall normal [m] (``n·x - offset``
+  for a wall, ``n·x`` otherwise), ``/force`` the VE force on the handle along the normal [N]
+  (``-f_ve·n``), ``/pc_force`` the PC's part [N], and ``/energy/{W_old,W_sampled,W_pred,E_true}``
+  [J], all on the ``sim_time`` timeline (a duration in seconds);
+- ``/world/<name>/...`` a 3-D view: the device's bodies drawn from the MJCF geometry and posed
+  over time, the handle, the hand's set-point and the wall plane; each variant's device stands
+  beside the previous one (0.4 m along y) so that all of them can be watched at once.
+
+The default blueprint puts each variant's energy plot in an aligned column with the same y
+range, the overlaid positions and forces below, and the 3-D view beside them. Everything is
+sent with ``send_columns`` (one call per series, not one per sample).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .plant import build_model, handle_home, setpoint_script
+from .results import RunResult, atomic_path
+from .scenario import Scenario
+
+APP_ID = "hapticsim"
+TIMELINE = "sim_time"
+SPACING = 0.4  # m between the variants' devices in the 3-D view
+ENERGIES = ("W_old", "W_sampled", "W_pred", "E_true")
+VARIANT_COLORS = {
+    "none": (120, 120, 120),
+    "old": (214, 39, 40),
+    "sampled": (255, 127, 14),
+    "predictive": (31, 119, 180),
+}
+ENERGY_COLORS = {
+    "W_old": (214, 39, 40),
+    "W_sampled": (255, 127, 14),
+    "W_pred": (31, 119, 180),
+    "E_true": (44, 160, 44),
+}
+DEVICE_BODIES = ("x_stage", "y_stage", "z_stage", "handle")
+
+
+def _normal(s: Scenario) -> np.ndarray:
+    n = np.asarray(s.environment.normal, dtype=float)
+    return n / np.linalg.norm(n)
+
+
+def _color(v: str) -> tuple[int, int, int]:
+    return VARIANT_COLORS.get(v, (80, 80, 80))
+
+
+def _quat_xyzw(wxyz: np.ndarray) -> rr.Quaternion:
+    w, x, y, z = (float(c) for c in wxyz)
+    return rr.Quaternion(xyzw=[x, y, z, w])
+
+
+def _geom_archetype(m: mujoco.MjModel, g: int):
+    """A rerun archetype for one MJCF geom, in its body's frame (None for unsupported types)."""
+    t = m.geom_type[g]
+    size, pos, quat = m.geom_size[g], m.geom_pos[g], m.geom_quat[g]
+    rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
+    color = [int(255 * c) for c in rgba]
+    q = _quat_xyzw(quat)
+    G = mujoco.mjtGeom
+    if t == G.mjGEOM_BOX:
+        return rr.Boxes3D(
+            half_sizes=[size], centers=[pos], quaternions=[q], colors=[color], fill_mode="solid"
+        )
+    if t == G.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(
+            half_sizes=[[size[0]] * 3], centers=[pos], colors=[color], fill_mode="solid"
+        )
+    if t in (G.mjGEOM_CYLINDER, G.mjGEOM_CAPSULE):
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, quat)
+        axis = R.reshape(3, 3)[:, 2]
+        if t == G.mjGEOM_CYLINDER:
+            return rr.Cylinders3D(
+                lengths=[2 * size[1]],
+                radii=[size[0]],
+                centers=[pos],
+                quaternions=[q],
+                colors=[color],
+                fill_mode="solid",
+            )
+        # A rerun capsule starts at its translation and extends along its +z.
+        return rr.Capsules3D(
+            lengths=[2 * size[1]],
+            radii=[size[0]],
+            translations=[pos - axis * size[1]],
+            quaternions=[q],
+            colors=[color],
+            fill_mode="solid",
+        )
+    return None
+
+
+def _body_positions(m: mujoco.MjModel, r: RunResult) -> dict[str, np.ndarray]:
+    """World positions (K, 3) of the device's bodies from the recorded joint positions. The
+    joints are slides, so a body's position is linear in them: x0 + J q, exactly."""
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    dofs = [int(m.jnt_dofadr[m.joint(a).id]) for a in "xyz"]
+    out = {}
+    for b in DEVICE_BODIES:
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) < 0:
+            continue
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacBody(m, d, jac, None, m.body(b).id)
+        out[b] = d.body(b).xpos + r.x_true @ jac[:, dofs].T
+    return out
+
+
+def _log_world(
+    rec: rr.RecordingStream, s: Scenario, name: str, r: RunResult, slot: int, m: mujoco.MjModel
+) -> None:
+    root = f"/world/{name}"
+    rec.log(root, rr.Transform3D(translation=[0.0, SPACING * slot, 0.0]), static=True)
+    home = handle_home(m)
+    # The fixed frame: geoms of the world body.
+    for g in np.flatnonzero(m.geom_bodyid == 0):
+        arch = _geom_archetype(m, int(g))
+        if arch is not None:
+            rec.log(f"{root}/frame/geom_{g}", arch, static=True)
+    times = [rr.TimeColumn(TIMELINE, duration=r.t)]
+    for body, xpos in _body_positions(m, r).items():
+        bid = m.body(body).id
+        for g in np.flatnonzero(m.geom_bodyid == bid):
+            arch = _geom_archetype(m, int(g))
+            if arch is not None:
+                rec.log(f"{root}/{body}/geom_{g}", arch, static=True)
+        rec.send_columns(
+            f"{root}/{body}", indexes=times, columns=rr.Transform3D.columns(translation=xpos)
+        )
+    rec.send_columns(
+        f"{root}/handle_tip", indexes=times, columns=rr.Points3D.columns(positions=home + r.x_true)
+    )
+    rec.log(
+        f"{root}/handle_tip",
+        rr.Points3D.from_fields(radii=0.006, colors=[_color(name)], labels=[name]),
+        static=True,
+    )
+    if s.hand.enabled:
+        sp = home + setpoint_script(s).position(r.t)
+        rec.send_columns(
+            f"{root}/hand_setpoint", indexes=times, columns=rr.Points3D.columns(positions=sp)
+        )
+        rec.log(
+            f"{root}/hand_setpoint",
+            rr.Points3D.from_fields(radii=0.005, colors=[(240, 200, 160)]),
+            static=True,
+        )
+    if s.environment.type == "wall":
+        n = _normal(s)
+        centre = home + n * s.environment.offset - n * 0.002
+        q = np.zeros(4)
+        mujoco.mju_quatZ2Vec(q, n)
+        rec.log(
+            f"{root}/wall",
+            rr.Boxes3D(
+                half_sizes=[[0.06, 0.06, 0.002]],
+                centers=[centre],
+                quaternions=[_quat_xyzw(q)],
+                colors=[(150, 150, 170, 110)],
+                fill_mode="solid",
+            ),
+            static=True,
+        )
+
+
+def _series(
+    rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray, label: str, color
+) -> None:
+    rec.log(path, rr.SeriesLines(names=[label], colors=[color]), static=True)
+    rec.send_columns(
+        path,
+        indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+        columns=rr.Scalars.columns(scalars=values),
+    )
+
+
+def along_normal(s: Scenario, r: RunResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(position [m], VE force on the handle [N], PC part [N]) along the wall normal."""
+    n = _normal(s)
+    offset = s.environment.offset if s.environment.type == "wall" else 0.0
+    return r.x_true @ n - offset, -(r.f_ve @ n), -(r.f_pc @ n)
+
+
+def blueprint(s: Scenario, results: Mapping[str, RunResult]) -> rrb.Blueprint:
+    """Energy columns with a shared y range, overlaid position and force, the 3-D view."""
+    lo = min(min(float(getattr(r, e).min()) for e in ENERGIES) for r in results.values())
+    hi = max(max(float(getattr(r, e).max()) for e in ENERGIES) for r in results.values())
+    pad = 0.05 * (hi - lo or 1.0)
+    energy = [
+        rrb.TimeSeriesView(
+            origin=f"/variants/{v}/energy",
+            name=f"{v}: energy [J]",
+            axis_y=rrb.ScalarAxis(range=(lo - pad, hi + pad)),
+        )
+        for v in results
+    ]
+    position = rrb.TimeSeriesView(
+        origin="/variants",
+        name="handle position along n [m]",
+        contents=[f"/variants/{v}/position" for v in results],
+    )
+    force = rrb.TimeSeriesView(
+        origin="/variants",
+        name="VE and PC force on the handle [N]",
+        contents=[f"/variants/{v}/force" for v in results]
+        + [f"/variants/{v}/pc_force" for v in results],
+    )
+    plots = rrb.Vertical(rrb.Horizontal(*energy), position, force, row_shares=[2, 1, 1])
+    world = rrb.Spatial3DView(origin="/world", name=f"{s.name}: devices")
+    return rrb.Blueprint(rrb.Horizontal(plots, world, column_shares=[3, 2]), collapse_panels=True)
+
+
+def write_recording(
+    s: Scenario,
+    results: Mapping[str, RunResult],
+    path: str | Path,
+    model: mujoco.MjModel | None = None,
+) -> Path:
+    """Write one .rrd holding every variant (see the module docstring), atomically."""
+    path = Path(path)
+    m = build_model(s) if model is None else model
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{s.name}-{'-'.join(results)}")
+    with atomic_path(path) as tmp:
+        rec.save(str(tmp), default_blueprint=blueprint(s, results))
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for slot, (v, r) in enumerate(results.items()):
+            pos, force, pc = along_normal(s, r)
+            base = f"/variants/{v}"
+            _series(rec, f"{base}/position", r.t, pos, f"{v} position", _color(v))
+            _series(rec, f"{base}/force", r.t, force, f"{v} force", _color(v))
+            _series(rec, f"{base}/pc_force", r.t, pc, f"{v} PC force", (44, 160, 44))
+            for e in ENERGIES:
+                _series(rec, f"{base}/energy/{e}", r.t, getattr(r, e), f"{v} {e}", ENERGY_COLORS[e])
+            _log_world(rec, s, v, r, slot, m)
+        rec.flush()
+        rec.disconnect()
+    return path
+
+
+def rerun_executable() -> str:
+    """The rerun viewer binary shipped with rerun-sdk (the real one, not the wrapper)."""
+    import rerun_cli
+
+    exe = Path(rerun_cli.__file__).parent / "rerun"
+    if exe.is_file():
+        return str(exe)
+    found = shutil.which(
+        "rerun",
+        path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]),
+    )
+    if found is None:
+        raise FileNotFoundError("the rerun viewer binary is not installed")
+    return found
+
+
+def spawn_viewer(path: str | Path) -> subprocess.Popen:
+    """Open a recording in the native viewer (needs a screen)."""
+    return subprocess.Popen([rerun_executable(), str(path)])

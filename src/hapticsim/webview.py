@@ -1,0 +1,167 @@
+"""Serve a recording in rerun's web viewer on 127.0.0.1 and photograph it in headless Chromium.
+
+Used by ``make screenshot`` (the README's picture) and by the real-browser test. Every process
+binds to 127.0.0.1 and is stopped by its PID; the browser may reach nothing but 127.0.0.1 (the
+viewer otherwise asks for fonts, telemetry and updates). Needs Debian's ``chromium`` and the
+``playwright`` Python package driving it as the system browser (no browser download).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import signal
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from urllib.parse import quote, urlparse
+
+import numpy as np
+
+from .viewer import rerun_executable
+
+CHROMIUM_FLAGS = [
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
+
+
+def chromium() -> str | None:
+    """Path of the system Chromium, or None."""
+    for name in ("chromium", "chromium-browser"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def serve(rrd: str | Path) -> Iterator[tuple[str, int, subprocess.Popen]]:
+    """Run ``rerun FILE --serve-web`` on 127.0.0.1; yields (viewer URL, gRPC port, process).
+    The server is stopped by its PID on exit."""
+    web, grpc = free_port(), free_port()
+    proc = subprocess.Popen(
+        [
+            rerun_executable(),
+            str(rrd),
+            "--serve-web",
+            "--bind",
+            "127.0.0.1",
+            "--web-viewer-port",
+            str(web),
+            "--port",
+            str(grpc),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        _wait_for_port(web, proc)
+        source = quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
+        yield f"http://127.0.0.1:{web}/?url={source}", grpc, proc
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _wait_for_port(port: int, proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the rerun server exited with code {proc.returncode}")
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    raise TimeoutError(f"the rerun web viewer did not open port {port} in {timeout:g} s")
+
+
+# Colours the recording draws with (viewer.py): the variants' lines and the device's stages.
+PLOT_COLORS = np.array([(214, 39, 40), (255, 127, 14), (31, 119, 180), (44, 160, 44)])
+
+
+def rendered(png: bytes) -> dict[str, float]:
+    """Evidence in a screenshot that the viewer drew the recording, not a loading or welcome
+    screen: the fraction of pixels in the left (plots) part close to a series colour, and of
+    strongly coloured pixels in the right (3-D view) part."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(BytesIO(png)).convert("RGB")).astype(int)
+    h, w, _ = img.shape
+    body = img[int(0.08 * h) : int(0.95 * h)]
+    left, right = body[:, : int(0.55 * w)], body[:, int(0.65 * w) :]
+    dist = np.abs(left[:, :, None, :] - PLOT_COLORS[None, None]).sum(-1).min(-1)
+    lines = float(np.mean(dist < 60))
+    sat = right.max(-1) - right.min(-1)
+    colored = float(np.mean(sat > 60))
+    return {"plot_line_pixels": lines, "view3d_colored_pixels": colored}
+
+
+def looks_rendered(ev: dict[str, float]) -> bool:
+    return ev["plot_line_pixels"] > 0.002 and ev["view3d_colored_pixels"] > 0.002
+
+
+def screenshot(
+    rrd: str | Path,
+    out: str | Path,
+    timeout: float = 90.0,
+    settle: float = 3.0,
+    size: tuple[int, int] = (1600, 900),
+) -> dict[str, float]:
+    """Open ``rrd`` in the web viewer in headless Chromium and save a PNG at ``out`` once the
+    plots and the 3-D view have drawn; returns the pixel evidence. Raises TimeoutError if they
+    never do."""
+    from playwright.sync_api import sync_playwright
+
+    exe = chromium()
+    if exe is None:
+        raise FileNotFoundError("no chromium on PATH (Debian package 'chromium')")
+    with serve(rrd) as (url, _grpc, _proc), sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=exe, headless=True, args=CHROMIUM_FLAGS)
+        try:
+            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+
+            def only_local(route):
+                host = urlparse(route.request.url).hostname
+                if host in ("127.0.0.1", "localhost"):
+                    route.continue_()
+                else:
+                    route.abort()
+
+            page.route("**/*", only_local)
+            page.goto(url)
+            deadline = time.monotonic() + timeout
+            ev: dict[str, float] = {}
+            while time.monotonic() < deadline:
+                time.sleep(1.0)
+                ev = rendered(page.screenshot())
+                if looks_rendered(ev):
+                    time.sleep(settle)  # let the layout and the 3-D view finish
+                    png = page.screenshot()
+                    Path(out).write_bytes(png)
+                    return rendered(png)
+            raise TimeoutError(f"the viewer did not render within {timeout:g} s (last: {ev})")
+        finally:
+            browser.close()
