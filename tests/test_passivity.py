@@ -202,3 +202,18 @@ def test_saturation_is_booked():
 def test_unknown_variant():
     with pytest.raises(ValueError, match="allowed: none, old, sampled, predictive"):
         PCSettings("bogus", T, 200.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1.0, 1.0), vec3)
+def test_parallel_pc_absorbs_exactly_the_deficit(W_c, f):
+    """The parallel PC (dual of eq. 9): f·Δx_PC = -W_c when W_c < 0 and f != 0, else nothing."""
+    from hapticsim.passivity import pc_displacement
+
+    dx = pc_displacement(W_c, f)
+    if W_c < 0 and dot(f, f) > 0:
+        assert dot(f, dx) == pytest.approx(-W_c, rel=1e-9, abs=1e-300)
+    else:
+        assert dx == (0.0, 0.0, 0.0)
+    capped = pc_displacement(W_c, f, max_step=1e-6)
+    assert math.sqrt(dot(capped, capped)) <= 1e-6 * (1 + 1e-12)

@@ -22,14 +22,53 @@ class UsageError(Exception):
     """Bad command-line input: reported in one line, exit code 2."""
 
 
-def _variants(text: str) -> list[str]:
+def _allowed(s: Scenario) -> list[str]:
+    """The variant names of a scenario's system: PO/PC variants, or flexible-link controllers."""
+    if s.system == "flexible_link":
+        from .flexible_control import CONTROLLERS
+
+        return list(CONTROLLERS)
+    return list(PC_VARIANTS)
+
+
+def _variants(text: str | None, s: Scenario, default: str | None = None) -> list[str]:
+    allowed = _allowed(s)
+    if text is None:
+        text = default if default is not None and s.system == "haptic" else ",".join(allowed)
     names = [v.strip() for v in text.split(",") if v.strip()]
-    bad = [v for v in names if v not in PC_VARIANTS]
+    bad = [v for v in names if v not in allowed]
     if bad or not names:
+        what = "controller" if s.system == "flexible_link" else "variant"
         raise UsageError(
-            f"--po: unknown variant {', '.join(bad) or text!r} (allowed: {', '.join(PC_VARIANTS)})"
+            f"--po: unknown {what} {', '.join(bad) or text!r} "
+            f"(allowed for system {s.system}: {', '.join(allowed)})"
         )
     return names
+
+
+def _simulate(s: Scenario, variants: Sequence[str], progress: bool) -> dict:
+    if s.system == "flexible_link":
+        from .flexible import simulate_controllers
+
+        return simulate_controllers(s, variants, progress)
+    return simulate_variants(s, variants, progress=progress)
+
+
+def _summarize(r, s: Scenario) -> dict:
+    if s.system == "flexible_link":
+        from .flexible import metrics
+
+        return metrics(r, s)
+    return summarize(r, s)
+
+
+def _record(s: Scenario, runs: dict, path: Path) -> None:
+    from .viewer import write_flexible_recording, write_recording
+
+    if s.system == "flexible_link":
+        write_flexible_recording(s, runs, path)
+    else:
+        write_recording(s, runs, path)
 
 
 def _writable_dir(path: Path, flag: str = "--out") -> Path:
@@ -67,10 +106,10 @@ def run_scenario(
     summary and the runs."""
     folder = _writable_dir(out / s.name)
     summary = {"scenario": s.name, "source": s.source, "config": to_dict(s), "variants": {}}
-    runs = simulate_variants(s, variants, progress=progress)
+    runs = _simulate(s, variants, progress)
     for v, r in runs.items():
         r.save(folder / f"{v}.npz")
-        summary["variants"][v] = summarize(r, s)
+        summary["variants"][v] = _summarize(r, s)
         if r.diverged:
             print(
                 f"hapticsim: {s.name}/{v} diverged: {r.diverged}; kept {len(r.t)} samples",
@@ -80,14 +119,23 @@ def run_scenario(
     return summary, runs
 
 
-def _print_summary(summary: dict) -> None:
-    cols = (
-        "bounces",
-        "continuous_contact_from_s",
-        "min_W_sampled_J",
-        "min_E_true_J",
-        "peak_force_N",
-    )
+def _print_summary(summary: dict, s: Scenario | None = None) -> None:
+    if s is not None and s.system == "flexible_link":
+        cols: tuple = (
+            "tip_rms_error_rad",
+            "overshoot_percent",
+            "settling_time_s",
+            "min_W_J",
+            "unstable",
+        )
+    else:
+        cols = (
+            "bounces",
+            "continuous_contact_from_s",
+            "min_W_sampled_J",
+            "min_E_true_J",
+            "peak_force_N",
+        )
     print(f"{'variant':<11}" + "".join(f"{c:>27}" for c in cols))
     for v, row in summary["variants"].items():
         cells = []
@@ -99,29 +147,27 @@ def _print_summary(summary: dict) -> None:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     s = load_scenario(a.scenario, a.set)
-    variants = _variants(a.po)
+    variants = _variants(a.po, s, default="predictive")
     rrd = _rrd_path(a.rrd) if a.rrd else None
     summary, runs = run_scenario(s, variants, Path(a.out), progress=not a.quiet)
     if rrd is not None:
-        from .viewer import write_recording
-
-        write_recording(s, runs, rrd)
+        _record(s, runs, rrd)
     if not a.quiet:
-        _print_summary(summary)
+        _print_summary(summary, s)
         print(f"wrote {Path(a.out) / s.name}/" + (f" and {rrd}" if rrd else ""))
     return 0
 
 
 def _cmd_compare(a: argparse.Namespace) -> int:
-    from .viewer import spawn_viewer, write_recording
+    from .viewer import spawn_viewer
 
     s = load_scenario(a.scenario, a.set)
-    variants = _variants(a.po)
+    variants = _variants(a.po, s)
     rrd = _rrd_path(a.rrd or str(Path("out") / s.name / "compare.rrd"))
-    runs = simulate_variants(s, variants, progress=not a.quiet)
-    write_recording(s, runs, rrd)
+    runs = _simulate(s, variants, progress=not a.quiet)
+    _record(s, runs, rrd)
     if not a.quiet:
-        _print_summary({"variants": {v: summarize(r, s) for v, r in runs.items()}})
+        _print_summary({"variants": {v: _summarize(r, s) for v, r in runs.items()}}, s)
         print(f"wrote {rrd} (open it with: rerun {rrd})")
     if a.spawn:
         spawn_viewer(rrd)
@@ -143,7 +189,19 @@ def _cmd_validate(a: argparse.Namespace) -> int:
 def _cmd_reproduce(a: argparse.Namespace) -> int:
     from .reproduce import claims_table, reproduce
 
-    out = _writable_dir(Path(a.out))
+    if a.which == "flexible":
+        from .flexible import reproduce_flexible
+
+        out = _writable_dir(Path(a.out if a.out else "out/reproduce_flexible"))
+        claims, _ = reproduce_flexible(out)
+        print(claims_table(claims))
+        held = sum(c.holds for c in claims)
+        print(
+            f"{held}/{len(claims)} claims hold; wrote {out}/ (flexible_step.png, "
+            "flexible_tracking.png, claims.json, runs/)"
+        )
+        return 0
+    out = _writable_dir(Path(a.out if a.out else "out/reproduce"))
     rep = reproduce(out)
     print(claims_table(rep.claims))
     held = sum(c.holds for c in rep.claims)
@@ -191,8 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_args(run)
     run.add_argument(
         "--po",
-        default="predictive",
-        help=f"comma-separated variants ({', '.join(PC_VARIANTS)}); default predictive",
+        default=None,
+        help=f"comma-separated variants ({', '.join(PC_VARIANTS)}; default predictive), or "
+        "flexible-link controllers (default: all)",
     )
     run.add_argument("--out", default="out", help="output folder (default: out)")
     run.add_argument("--rrd", default=None, metavar="FILE", help="also write a rerun recording")
@@ -201,9 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp_ = sub.add_parser("compare", help="PO/PC variants side by side in the rerun viewer")
     scenario_args(cmp_)
-    cmp_.add_argument(
-        "--po", default=",".join(PC_VARIANTS), help="comma-separated variants (default: all)"
-    )
+    cmp_.add_argument("--po", default=None, help="comma-separated variants (default: all)")
     cmp_.add_argument(
         "--rrd",
         default=None,
@@ -218,7 +275,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="redo the seed paper's Figs. 5-8 and check its claims")
     rep.add_argument(
-        "--out", default="out/reproduce", help="output folder (default: out/reproduce)"
+        "which",
+        nargs="?",
+        choices=["paper", "flexible"],
+        default="paper",
+        help="paper: the seed paper's Figs. 5-8 (default); flexible: the second paper",
+    )
+    rep.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: out/reproduce or out/reproduce_flexible)",
     )
     rep.set_defaults(func=_cmd_reproduce)
 

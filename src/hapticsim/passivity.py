@@ -80,6 +80,24 @@ def pc_force(W_c: Any, dx: Vec, max_gain: float = math.inf, max_force: float = m
     return scale(gain, dx)
 
 
+def pc_displacement(W_c: Any, f: Vec, max_step: float = math.inf) -> tuple:
+    """The parallel (admittance-causality) PC of Hannaford & Ryu (2002), the dual of eq. (9):
+    a displacement added to the port's output [m or rad] along the force ``f`` it carries.
+
+    ``Δx_PC = -W_c f / |f|^2`` when ``W_c < 0``, else 0, so that ``f·Δx_PC = -W_c``: the
+    modified port has absorbed exactly the deficit. With ``f = 0`` nothing can be corrected and
+    the deficit waits. ``max_step`` caps ``|Δx_PC|`` (a deviation: -W/f spikes when f is near 0).
+    """
+    ops = ops_for(W_c)
+    f2 = dot(f, f)
+    loaded = f2 > 0.0
+    safe_f2 = ops.where(loaded, f2, 1.0)
+    gain = ops.where((W_c < 0.0) & loaded, -W_c / safe_f2, 0.0)
+    if max_step != math.inf:
+        gain = ops.minimum(gain, max_step / ops.sqrt(safe_f2))
+    return scale(gain, f)
+
+
 def saturate(f: Vec, limit: float) -> tuple:
     """Per-axis motor saturation at ``±limit`` [N] (each axis has its own motor)."""
     clip = ops_for(f[0]).clip

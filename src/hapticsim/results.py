@@ -49,13 +49,52 @@ ARRAYS = (
 ENERGY_TOL = 1e-12
 
 
-@dataclass(frozen=True)
-class RunResult:
-    """The arrays of one run (see the module docstring) and how it ended.
+class ArrayFile:
+    """Saving, loading and comparing a frozen dataclass of per-sample arrays: subclasses name
+    their arrays in ``ARRAYS`` and have ``scenario``, ``variant`` and ``diverged`` fields."""
+
+    ARRAYS: tuple[str, ...] = ()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The per-sample arrays by name."""
+        return {name: getattr(self, name) for name in self.ARRAYS}
+
+    def save(self, path: str | Path) -> Path:
+        """Write an npz file atomically (a temporary file renamed into place)."""
+        path = Path(path)
+        meta = {"scenario": self.scenario, "variant": self.variant, "diverged": self.diverged or ""}  # type: ignore[attr-defined]
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, **self.arrays(), **{k: np.array(v) for k, v in meta.items()})
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Any:
+        """Read a file written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            kw: dict[str, Any] = {name: z[name] for name in cls.ARRAYS}
+            diverged = str(z["diverged"])
+            return cls(str(z["scenario"]), str(z["variant"]), **kw, diverged=diverged or None)  # type: ignore[call-arg]
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)  # type: ignore[arg-type]
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult(ArrayFile):
+    """The arrays of one haptic run (see the module docstring) and how it ended.
 
     ``diverged`` is None, or the reason the run stopped early; the arrays then hold every
     sample computed before it.
     """
+
+    ARRAYS = ARRAYS
 
     scenario: str
     variant: str
@@ -70,35 +109,6 @@ class RunResult:
     E_true: np.ndarray
     E_min_intra: np.ndarray
     diverged: str | None = None
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The per-sample arrays by name."""
-        return {name: getattr(self, name) for name in ARRAYS}
-
-    def save(self, path: str | Path) -> Path:
-        """Write an npz file atomically (a temporary file renamed into place)."""
-        path = Path(path)
-        meta = {"scenario": self.scenario, "variant": self.variant, "diverged": self.diverged or ""}
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **self.arrays(), **{k: np.array(v) for k, v in meta.items()})
-        return path
-
-    @classmethod
-    def load(cls, path: str | Path) -> RunResult:
-        """Read a file written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            kw: dict[str, Any] = {name: z[name] for name in ARRAYS}
-            diverged = str(z["diverged"])
-            return cls(str(z["scenario"]), str(z["variant"]), **kw, diverged=diverged or None)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, RunResult):
-            return NotImplemented
-        return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
-        )
-
-    __hash__ = None  # type: ignore[assignment]
 
 
 class atomic_path:

@@ -161,8 +161,63 @@ class Analysis:
 
 
 @dataclass(frozen=True, config=_CONFIG)
+class Link:
+    """The flexible link (``models/flexible_link.xml``; its values and their sources are
+    commented there). Each beam override is None (keep the MJCF's) or a value; the plant
+    re-derives the hinge stiffness and damping and the segment masses from them.
+
+    EI [N·m²], rhoA [kg/m], damping_ratio (structural, first mode), hub_inertia [kg·m²],
+    torque_limit [N·m], hub_resolution and tip_resolution [rad per count; 0 = ideal],
+    max_angle: the run is declared diverged beyond this hub or tip angle [rad].
+    """
+
+    model: StrictStr = "flexible_link.xml"
+    EI: Annotated[float, Strict(), Field(gt=0)] | None = None
+    rhoA: Annotated[float, Strict(), Field(gt=0)] | None = None
+    damping_ratio: NonNegative | None = None
+    hub_inertia: Annotated[float, Strict(), Field(gt=0)] | None = None
+    torque_limit: Annotated[float, Strict(), Field(gt=0)] = 5.0
+    hub_resolution: Annotated[float, Strict(), Field(ge=0, le=0.1)] = 1e-4
+    tip_resolution: Annotated[float, Strict(), Field(ge=0, le=0.1)] = 1e-4
+    max_angle: Annotated[float, Strict(), Field(gt=0)] = 20.0
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Reference:
+    """The tip's reference r(t) [rad]: a ``step`` of ``amplitude`` at ``start`` [s], or a
+    ``sine`` of ``amplitude`` and ``frequency`` [Hz] starting at ``start``."""
+
+    type: Literal["step", "sine"] = "step"
+    amplitude: F = 0.3
+    frequency: Annotated[float, Strict(), Field(gt=0)] = 0.2
+    start: NonNegative = 0.0
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Control:
+    """Gains of the flexible link's controllers (all on the sampled side).
+
+    kp [N·m/rad], kd [N·m·s/rad]: the PD gains (hub or tip); hub_damping [N·m·s/rad]: the
+    constant hub damping of the no-PC baseline; margin sigma [N·m·s/rad]: dissipation the
+    two-port PO credits against the controller (W = E_in - E_out - sigma sum dtheta^2/T);
+    max_hub_damping [N·m·s/rad]: cap on the two-port PC's damping (a deviation: while it binds
+    the guarantee is lost) or None; max_correction [rad]: cap on the one-port PC's output
+    correction per sample, or None.
+    """
+
+    kp: NonNegative = 10.0
+    kd: NonNegative = 2.0
+    hub_damping: NonNegative = 3.0
+    margin: NonNegative = 0.3
+    max_hub_damping: Annotated[float, Strict(), Field(gt=0)] | None = 10.0
+    max_correction: Annotated[float, Strict(), Field(gt=0)] | None = None
+
+
+@dataclass(frozen=True, config=_CONFIG)
 class Scenario:
-    """One simulated experiment. ``name`` names the output folder."""
+    """One simulated experiment. ``name`` names the output folder. ``system`` picks the
+    plant: ``haptic`` (Excalibur, hand and VE: the sections device ... passivity) or
+    ``flexible_link`` (the sections link, reference, control)."""
 
     name: Annotated[str, Strict(), Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=100)]
     description: StrictStr = ""
@@ -176,6 +231,10 @@ class Scenario:
     environment: EnvironmentSettings = EnvironmentSettings()
     passivity: PassivitySettings = PassivitySettings()
     analysis: Analysis = Analysis()
+    system: Literal["haptic", "flexible_link"] = "haptic"
+    link: Link = Link()
+    reference: Reference = Reference()
+    control: Control = Control()
 
     @property
     def sample_period(self) -> float:
@@ -388,13 +447,16 @@ def to_dict(s: Any) -> Any:
 
 __all__ = [
     "Analysis",
+    "Control",
     "Device",
     "EncoderSettings",
     "EnvironmentSettings",
     "Hand",
     "Initial",
+    "Link",
     "PassivitySettings",
     "Physics",
+    "Reference",
     "Scenario",
     "ScenarioError",
     "apply_overrides",

@@ -23,6 +23,7 @@ import subprocess
 import sys
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -274,3 +275,69 @@ def rerun_executable() -> str:
 def spawn_viewer(path: str | Path) -> subprocess.Popen:
     """Open a recording in the native viewer (needs a screen)."""
     return subprocess.Popen([rerun_executable(), str(path)])
+
+
+# --- the flexible link -------------------------------------------------------------------------
+
+
+def beam_polylines(m: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
+    """Points (K, pieces + 1, 3) along the beam in the world, from joint angles (K, 1 + N):
+    a planar chain of the hub's welded piece and the hinged segments (lengths from the model)."""
+    pieces = ["root"] + [m.body(i).name for i in range(m.nbody) if m.body(i).name.startswith("seg")]
+    lengths = []
+    for i in range(len(pieces)):
+        nxt = pieces[i + 1] if i + 1 < len(pieces) else None
+        lengths.append(m.body(nxt).pos[0] if nxt else m.site("tip").pos[0])
+    phi = np.cumsum(q, axis=1)  # hub angle, then each hinge adds its bend
+    steps = np.stack([np.cos(phi), np.sin(phi)], axis=-1) * np.array(lengths)[None, :, None]
+    pts = np.concatenate([np.zeros((len(q), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+    return np.concatenate([pts, np.zeros((*pts.shape[:2], 1))], axis=-1)
+
+
+def write_flexible_recording(s: Scenario, runs: Mapping[str, Any], path: str | Path) -> Path:
+    """The flexible link's runs side by side: tip, hub and reference angles [rad], torque
+    [N m], PO energies [J] under ``/variants/<controller>/...``, and the beam drawn in 3-D
+    under ``/world/<controller>`` (each controller's arm 1.5 m beside the last)."""
+    from .flexible_plant import build_link
+
+    path = Path(path)
+    m = build_link(s)
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{s.name}-{'-'.join(runs)}")
+    palette = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189)]
+    views = [rrb.TimeSeriesView(origin=f"/variants/{c}", name=c) for c in runs]
+    bp = rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*views), rrb.Spatial3DView(origin="/world", name=s.name)),
+        collapse_panels=True,
+    )
+    with atomic_path(path) as tmp:
+        rec.save(str(tmp), default_blueprint=bp)
+        for i, (c, r) in enumerate(runs.items()):
+            col = palette[i % len(palette)]
+            base = f"/variants/{c}"
+            _series(rec, f"{base}/tip", r.t, r.y, f"{c} tip", col)
+            _series(rec, f"{base}/hub", r.t, r.theta, f"{c} hub", col)
+            _series(rec, f"{base}/reference", r.t, r.r, f"{c} reference", (0, 0, 0))
+            _series(rec, f"{base}/torque", r.t, r.tau, f"{c} torque", col)
+            for e in ("W", "E_in", "E_out"):
+                _series(rec, f"{base}/energy/{e}", r.t, getattr(r, e), f"{c} {e}", col)
+            root = f"/world/{c}"
+            rec.log(root, rr.Transform3D(translation=[0.0, 1.5 * i, 0.0]), static=True)
+            hub = rr.Cylinders3D(
+                lengths=[0.1], radii=[0.04], colors=[(51, 115, 191)], fill_mode="solid"
+            )
+            rec.log(f"{root}/hub", hub, static=True)
+            rec.log(
+                f"{root}/label", rr.Points3D([[0, 0, 0.12]], labels=[c], radii=0.01), static=True
+            )
+            strips = beam_polylines(m, r.q)
+            rec.send_columns(
+                f"{root}/beam",
+                indexes=[rr.TimeColumn(TIMELINE, duration=r.t)],
+                columns=rr.LineStrips3D.columns(strips=list(strips)),
+            )
+            rec.log(
+                f"{root}/beam", rr.LineStrips3D.from_fields(radii=0.006, colors=[col]), static=True
+            )
+        rec.flush()
+        rec.disconnect()
+    return path

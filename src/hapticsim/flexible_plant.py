@@ -1,0 +1,182 @@
+"""The flexible link's continuous-time side: the hinged-segment beam in MuJoCo, the hub motor's
+zero-order hold, the hub encoder and the tip sensor.
+
+As for the haptic device, the sampled side sees only counts (hub angle, tip angle seen from the
+hub) and writes only the hub torque, once per sample. The true angles are kept for analysis.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from .encoder import Encoder
+from .plant import _INTEGRATORS, models_dir
+from .scenario import Scenario, ScenarioError
+
+BETA_L = (1.8751, 4.6941, 7.8548)  # clamped-free Euler-Bernoulli eigenvalues beta_n L
+
+
+class Beam(NamedTuple):
+    """Beam parameters: length L [m], EI [N m^2], rho A [kg/m], segments N, damping ratio."""
+
+    length: float
+    EI: float
+    rhoA: float
+    segments: int
+    damping_ratio: float
+
+    def clamped_free_frequencies(self, n: int = 2) -> np.ndarray:
+        """Euler-Bernoulli natural frequencies of the clamped-free beam [rad/s]."""
+        b = np.array(BETA_L[:n])
+        return b**2 * math.sqrt(self.EI / (self.rhoA * self.length**4))
+
+
+def _numeric(m: mujoco.MjModel, name: str) -> float:
+    return float(m.numeric(name).data[0])
+
+
+def beam_of(m: mujoco.MjModel) -> Beam:
+    """The beam parameters stored in the MJCF's <custom> numerics."""
+    return Beam(
+        _numeric(m, "beam_length"),
+        _numeric(m, "beam_EI"),
+        _numeric(m, "beam_rhoA"),
+        int(_numeric(m, "beam_segments")),
+        _numeric(m, "beam_damping_ratio"),
+    )
+
+
+def derived(beam: Beam) -> dict[str, float]:
+    """The discretisation's values (see the MJCF): segment length l [m], hinge stiffness
+    k = EI/l [N m/rad], hinge damping c = 2 zeta k / omega_1 [N m s/rad]."""
+    seg = beam.length / beam.segments
+    k = beam.EI / seg
+    w1 = beam.clamped_free_frequencies(1)[0]
+    return {"l": seg, "k": k, "c": 2 * beam.damping_ratio * k / w1}
+
+
+def build_link(s: Scenario) -> mujoco.MjModel:
+    """Compile the flexible link with the scenario's overrides, re-deriving the hinges and the
+    segment masses from the (possibly overridden) EI, rho A and damping ratio."""
+    path = models_dir() / s.link.model
+    if not path.is_file():
+        raise ScenarioError(
+            f"{s.source}: link.model: no MJCF file {s.link.model!r} in {path.parent}"
+        )
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.option.timestep = s.physics.timestep
+    spec.option.integrator = _INTEGRATORS[s.physics.integrator]
+    base = beam_of(spec.compile())
+    L = s.link
+    beam = base._replace(
+        EI=L.EI if L.EI is not None else base.EI,
+        rhoA=L.rhoA if L.rhoA is not None else base.rhoA,
+        damping_ratio=L.damping_ratio if L.damping_ratio is not None else base.damping_ratio,
+    )
+    for name, value in (
+        ("beam_EI", beam.EI),
+        ("beam_rhoA", beam.rhoA),
+        ("beam_damping_ratio", beam.damping_ratio),
+    ):
+        spec.numeric(name).data = [value]
+    d = derived(beam)
+    for j in spec.joints:
+        if j.name.startswith("bend"):
+            j.stiffness = [d["k"], 0.0, 0.0]
+            j.damping = [d["c"], 0.0, 0.0]
+    if L.rhoA is not None:
+        scale = beam.rhoA / base.rhoA
+        for b in spec.bodies:
+            if b.name == "root" or b.name.startswith("seg"):
+                b.mass *= scale
+                b.inertia = [v * scale for v in b.inertia]
+    if L.hub_inertia is not None:
+        hub = spec.body("hub")
+        hub.inertia = [L.hub_inertia] * 3
+        spec.numeric("hub_inertia").data = [L.hub_inertia]
+    spec.actuator("hub").ctrlrange = [-L.torque_limit, L.torque_limit]
+    return spec.compile()
+
+
+class LinkTruth(NamedTuple):
+    """At the current sample: the true hub angle and tip angle seen from the hub [rad] (the
+    hub angle plus the tip's bearing in the hub's frame, so it does not wrap at +-pi), and
+    every joint angle (hub, then the hinges) [rad]."""
+
+    theta: float
+    y: float
+    q: tuple
+
+
+class FlexPlant:
+    """The flexible link stepped one VE sample at a time (ZOH on the hub torque)."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.model = build_link(scenario)
+        self.data = mujoco.MjData(self.model)
+        self.steps = scenario.steps_per_sample
+        self.hub_encoder = Encoder(scenario.link.hub_resolution)
+        self.tip_sensor = Encoder(scenario.link.tip_resolution)
+        self._tip = self.model.site("tip").id
+        self._hub_q = int(self.model.jnt_qposadr[self.model.joint("hub").id])
+        self.reset()
+
+    def reset(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        self._measure()
+
+    def _measure(self) -> None:
+        d = self.data
+        mujoco.mj_kinematics(self.model, d)
+        tip = d.site_xpos[self._tip]
+        th = float(d.qpos[self._hub_q])
+        c, s = math.cos(th), math.sin(th)
+        bearing = math.atan2(-s * tip[0] + c * tip[1], c * tip[0] + s * tip[1])
+        self.truth = LinkTruth(th, th + bearing, tuple(d.qpos))
+
+    def read_sensors(self) -> tuple[float, float]:
+        """(hub encoder count, tip sensor count)."""
+        return (
+            self.hub_encoder.counts((self.truth.theta, 0.0, 0.0))[0],
+            self.tip_sensor.counts((self.truth.y, 0.0, 0.0))[0],
+        )
+
+    def apply(self, torque: float) -> None:
+        """Hub motor torque [N m], held for one sample."""
+        self.data.ctrl[0] = torque
+
+    def advance(self) -> str | None:
+        """One sample of physics; returns why the run diverged, or None."""
+        mujoco.mj_step(self.model, self.data, nstep=self.steps)
+        self._measure()
+        th, y, _ = self.truth
+        lim = self.scenario.link.max_angle
+        if not (abs(th) < lim and abs(y) < lim):
+            what = (
+                "non-finite"
+                if not (math.isfinite(th) and math.isfinite(y))
+                else f"beyond {lim:g} rad"
+            )
+            return f"the hub or tip angle became {what} at t = {self.data.time:.4f} s"
+        return None
+
+
+def modal_frequencies(s: Scenario, n: int = 2) -> np.ndarray:
+    """The first ``n`` natural frequencies [rad/s] of the model with the hub locked: the
+    eigenvalues of M^-1 K of the bending hinges, linearised at the straight configuration."""
+    m = build_link(s)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    bend = [m.jnt_dofadr[j] for j in range(m.njnt) if m.joint(j).name.startswith("bend")]
+    K = np.diag(m.jnt_stiffness[[j for j in range(m.njnt) if m.joint(j).name.startswith("bend")]])
+    Mb = M[np.ix_(bend, bend)]
+    w2 = np.linalg.eigvals(np.linalg.solve(Mb, K)).real
+    return np.sort(np.sqrt(w2))[:n]

@@ -1,0 +1,159 @@
+"""The flexible link: the model against Euler-Bernoulli, the controllers on hand-made readings,
+and the second paper's claims on the run arrays."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hapticsim.flexible import metrics, reproduce_flexible, simulate_flexible
+from hapticsim.flexible_control import CONTROLLERS, Gains
+from hapticsim.flexible_plant import beam_of, build_link, derived, modal_frequencies
+from hapticsim.scenario import load_scenario, scenario_from_dict
+
+from .conftest import SCENARIOS
+
+STEP = SCENARIOS / "flexible_step.yaml"
+
+
+@pytest.mark.parametrize("override", [{}, {"EI": 6.0}, {"rhoA": 0.8, "EI": 2.0}])
+def test_bending_modes_match_euler_bernoulli(override):
+    """Hub locked: the first two bending frequencies of the linearised model agree with the
+    clamped-free beam (beta L = 1.8751, 4.6941) within 5% (measured: +0.2% and +0.8%)."""
+    s = scenario_from_dict({"name": "m", "system": "flexible_link", "link": override})
+    model = modal_frequencies(s)
+    theory = beam_of(build_link(s)).clamped_free_frequencies(2)
+    np.testing.assert_allclose(model, theory, rtol=0.05)
+    assert np.all(np.abs(model / theory - 1) < 0.01)
+
+
+def test_mjcf_values_follow_from_the_stated_beam():
+    """The committed MJCF's hinge stiffness, damping and masses are the ones its numerics give."""
+    s = scenario_from_dict({"name": "m", "system": "flexible_link"})
+    m = build_link(s)
+    beam = beam_of(m)
+    d = derived(beam)
+    bends = [j for j in range(m.njnt) if m.joint(j).name.startswith("bend")]
+    assert len(bends) == beam.segments
+    np.testing.assert_allclose(m.jnt_stiffness[bends], d["k"])
+    np.testing.assert_allclose(m.dof_damping[[m.jnt_dofadr[j] for j in bends]], d["c"])
+    beam_mass = sum(
+        m.body_mass[i]
+        for i in range(m.nbody)
+        if m.body(i).name == "root" or m.body(i).name.startswith("seg")
+    )
+    assert beam_mass == pytest.approx(beam.rhoA * beam.length)
+    tip = m.site("tip")
+    assert tip is not None
+
+
+G = Gains(
+    kp=10.0,
+    kd=2.0,
+    hub_damping=3.0,
+    margin=0.3,
+    max_hub_damping=None,
+    max_correction=None,
+    torque_limit=5.0,
+    T=1e-3,
+)
+
+
+def test_oneport_keeps_its_port_passive_on_any_readings():
+    rng = np.random.default_rng(3)
+    c = CONTROLLERS["tip_pd_oneport"](G)
+    c.reset(0.0, 0.0, 0.0)
+    y = np.cumsum(rng.normal(0, 1e-3, 2000))
+    th = np.cumsum(rng.normal(0, 1e-3, 2000))
+    W = [c.step(a, b, 0.3)[3] for a, b in zip(th, y, strict=True)]
+    assert min(W) >= -1e-12
+
+
+def test_twoport_input_energy_of_a_step():
+    """E_in = sum Kp (r_mid - y) dr: a 0.3 rad step at rest gives Kp * 0.15 * 0.3 at once."""
+    c = CONTROLLERS["tip_pd_twoport"](G)
+    c.reset(0.0, 0.0, 0.0)
+    _, _, _, _, E_in, E_out = c.step(0.0, 0.0, 0.3)
+    assert E_in == pytest.approx(10.0 * 0.15 * 0.3) and E_out == 0.0
+
+
+@pytest.mark.parametrize(("kp", "kd"), [(2.0, 0.5), (10.0, 2.0), (60.0, 8.0)])
+def test_hub_pd_is_stable_at_any_gain(kp, kd):
+    s = load_scenario(STEP, ["duration=4.0", f"control.kp={kp}", f"control.kd={kd}"])
+    m = metrics(simulate_flexible(s, "hub_pd"), s)
+    assert not m["unstable"], m
+
+
+@pytest.fixture(scope="module")
+def flexible(tmp_path_factory):
+    out = tmp_path_factory.mktemp("flex")
+    claims, table = reproduce_flexible(out)
+    return out, {c.id: c for c in claims}, table
+
+
+FINDINGS = {
+    "flex.oneport_tip_stable": (
+        "finding: the one-port output-modification PC keeps its modified port passive (W >= "
+        "-2e-18 J) while the physical tip drifts away: 6.0 rad at 10 s, the correction y' - y "
+        "5.7 rad. Whenever tau dy < 0 the PC freezes y' and the correction ratchets"
+    ),
+    "flex.twoport_energy_nonnegative": (
+        "finding: with the hub-damping cap (10 N m s) the two-port W dips to -0.015 J; uncapped, "
+        "the PC saturates the motor (86% of samples) and W falls to -0.21 J"
+    ),
+}
+
+
+@pytest.mark.parametrize(
+    "cid",
+    [
+        "flex.tip_pd_unstable",
+        "flex.oneport_port_passive",
+        pytest.param(
+            "flex.oneport_tip_stable",
+            marks=pytest.mark.xfail(strict=True, reason=FINDINGS["flex.oneport_tip_stable"]),
+        ),
+        "flex.twoport_tip_stable",
+        "flex.twoport_beats_baseline",
+        pytest.param(
+            "flex.twoport_energy_nonnegative",
+            marks=pytest.mark.xfail(
+                strict=True, reason=FINDINGS["flex.twoport_energy_nonnegative"]
+            ),
+        ),
+    ],
+)
+def test_flexible_claims(flexible, cid):
+    _, claims, _ = flexible
+    c = claims[cid]
+    assert c.holds, f"{cid}: {c.measured} {c.unit}, needs {c.threshold}"
+
+
+def test_flexible_outputs(flexible):
+    out, _, table = flexible
+    for name in ("flexible_step.png", "flexible_tracking.png", "claims.json"):
+        assert (out / name).is_file()
+    assert set(table) == {"flexible_step", "flexible_tracking"}
+    assert set(table["flexible_step"]) == set(CONTROLLERS)
+    # The two-port beats the no-PC baseline on tracking too.
+    trk = table["flexible_tracking"]
+    assert trk["tip_pd_twoport"]["tip_rms_error_rad"] < trk["tip_pd_damped"]["tip_rms_error_rad"]
+
+
+def test_bad_controller_input():
+    for args, message in [
+        (["--po", "magic"], "--po: unknown controller 'magic'"),
+        (["--set", "control.kp=-1"], "control.kp: Input should be greater than or equal to 0"),
+        (["--set", "link.tip_resolution=-1"], "link.tip_resolution: Input should be greater"),
+    ]:
+        p = subprocess.run(
+            [sys.executable, "-m", "hapticsim.cli", "run", str(STEP), *args],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert p.returncode == 2 and message in p.stderr, p.stderr
+        assert p.stderr.count("\n") == 1
