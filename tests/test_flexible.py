@@ -157,3 +157,23 @@ def test_bad_controller_input():
         )
         assert p.returncode == 2 and message in p.stderr, p.stderr
         assert p.stderr.count("\n") == 1
+
+
+def test_flexible_recording(tmp_path):
+    """`compare` works on the flexible link unchanged: one recording, every controller."""
+    from rerun.chunk import RrdReader
+
+    from hapticsim.flexible import simulate_controllers
+    from hapticsim.viewer import write_flexible_recording
+
+    s = load_scenario(STEP, ["duration=0.2"])
+    runs = simulate_controllers(s, ["hub_pd", "tip_pd_twoport"])
+    path = write_flexible_recording(s, runs, tmp_path / "f.rrd")
+    rows: dict[str, int] = {}
+    for c in RrdReader(str(path)).stream():
+        if not c.is_static:
+            rows[str(c.entity_path)] = rows.get(str(c.entity_path), 0) + c.num_rows
+    for name in runs:
+        for q in ("tip", "hub", "torque", "energy/W"):
+            assert rows[f"/variants/{name}/{q}"] == s.num_samples
+        assert rows[f"/world/{name}/beam"] == s.num_samples

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from .encoder import Encoder
-from .plant import _INTEGRATORS, models_dir
+from .plant import INTEGRATORS, models_dir
 from .scenario import Scenario, ScenarioError
 
 BETA_L = (1.8751, 4.6941, 7.8548)  # clamped-free Euler-Bernoulli eigenvalues beta_n L
@@ -69,7 +69,7 @@ def build_link(s: Scenario) -> mujoco.MjModel:
         )
     spec = mujoco.MjSpec.from_file(str(path))
     spec.option.timestep = s.physics.timestep
-    spec.option.integrator = _INTEGRATORS[s.physics.integrator]
+    spec.option.integrator = INTEGRATORS[s.physics.integrator]
     base = beam_of(spec.compile())
     L = s.link
     beam = base._replace(

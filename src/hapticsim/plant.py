@@ -23,7 +23,7 @@ from .encoder import Encoder
 from .hand import AXES, SetpointScript, add_hand, balanced_hand_position
 from .scenario import Scenario, ScenarioError, to_dict
 
-_INTEGRATORS = {
+INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
@@ -64,7 +64,7 @@ def build_model(s: Scenario) -> mujoco.MjModel:
     the handle's home position."""
     spec = mujoco.MjSpec.from_file(str(resolve_model(s)))
     spec.option.timestep = s.physics.timestep
-    spec.option.integrator = _INTEGRATORS[s.physics.integrator]
+    spec.option.integrator = INTEGRATORS[s.physics.integrator]
     for axis in AXES:
         j = spec.joint(axis)
         if j is None:

@@ -277,7 +277,7 @@ _Loader.add_implicit_resolver(
 )
 
 
-def _yaml(text: str) -> Any:
+def read_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)
 
 
@@ -303,7 +303,7 @@ def _allowed_keys(loc: tuple) -> list[str]:
     return [f.name for f in fields(cls) if f.name != "source"]
 
 
-def _describe(err: Mapping[str, Any]) -> tuple[str, str]:
+def describe_error(err: Mapping[str, Any]) -> tuple[str, str]:
     loc = tuple(err["loc"])
     if err["type"] in ("missing", "too_long") and loc and isinstance(loc[-1], int):
         # A fixed-length list (a vector, a waypoint) with the wrong number of values.
@@ -350,7 +350,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not sep or not key.strip():
         raise ScenarioError(f"--set {text}: expected dotted.key=value")
     try:
-        return key.strip(), _yaml(value)
+        return key.strip(), read_yaml(value)
     except yaml.YAMLError as e:
         raise ScenarioError(f"--set {text}: value is not valid YAML ({e.problem})") from None
 
@@ -383,7 +383,7 @@ def scenario_from_dict(raw: Any, source: str = "<scenario>") -> Scenario:
     try:
         s = Scenario(**_tuples(raw), source=source)
     except pydantic.ValidationError as e:
-        key, msg = _describe(e.errors()[0])
+        key, msg = describe_error(e.errors()[0])
         raise ScenarioError(f"{source}: {key}: {msg}") from None
     except TypeError as e:  # a section given as a scalar, e.g. `hand: 3`
         raise ScenarioError(f"{source}: {e}") from None
@@ -402,7 +402,7 @@ def load_raw(path: str | Path) -> dict:
     except OSError as e:
         raise ScenarioError(f"{p}: cannot read ({e.strerror})") from None
     try:
-        raw = _yaml(text)
+        raw = read_yaml(text)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""

@@ -49,9 +49,9 @@ from .results import RunResult, contacts, penetration, write_json
 from .scenario import (
     Scenario,
     ScenarioError,
-    _describe,
-    _yaml,
+    describe_error,
     load_scenario,
+    read_yaml,
     shipped_scenario,
     with_changes,
 )
@@ -151,7 +151,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; errors are one line naming the file and the key."""
     p = Path(path)
     try:
-        raw = _yaml(p.read_text())
+        raw = read_yaml(p.read_text())
     except OSError as e:
         raise ScenarioError(f"{p}: cannot read ({e.strerror})") from None
     if not isinstance(raw, dict):
@@ -163,7 +163,7 @@ def load_sweep(path: str | Path) -> Sweep:
         key = ".".join(str(x) for x in err["loc"])
         if err["type"] in ("unexpected_keyword_argument", "extra_forbidden"):
             raise ScenarioError(f"{p}: {key}: unknown key") from None
-        raise ScenarioError(f"{p}: {_describe(err)[0]}: {_describe(err)[1]}") from None
+        raise ScenarioError(f"{p}: {describe_error(err)[0]}: {describe_error(err)[1]}") from None
     for i, ax in enumerate(spec.axes):
         if sum(x is not None for x in (ax.values, ax.linspace, ax.logspace)) != 1:
             raise ScenarioError(f"{p}: axes.{i}: give exactly one of values, linspace, logspace")

@@ -304,9 +304,20 @@ def write_flexible_recording(s: Scenario, runs: Mapping[str, Any], path: str | P
     m = build_link(s)
     rec = rr.RecordingStream(APP_ID, recording_id=f"{s.name}-{'-'.join(runs)}")
     palette = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189)]
-    views = [rrb.TimeSeriesView(origin=f"/variants/{c}", name=c) for c in runs]
+    names = list(runs)
+
+    def overlay(quantity: str, title: str, extra: tuple = ()) -> rrb.TimeSeriesView:
+        paths = [f"/variants/{c}/{quantity}" for c in names] + list(extra)
+        return rrb.TimeSeriesView(origin="/variants", contents=paths, name=title)
+
+    plots = rrb.Vertical(
+        overlay("tip", "tip angle [rad]", (f"/variants/{names[0]}/reference",)),
+        overlay("hub", "hub angle [rad]"),
+        overlay("torque", "hub torque [N m]"),
+        overlay("energy/W", "PO energy W [J]"),
+    )
     bp = rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*views), rrb.Spatial3DView(origin="/world", name=s.name)),
+        rrb.Horizontal(plots, rrb.Spatial3DView(origin="/world", name=s.name)),
         collapse_panels=True,
     )
     with atomic_path(path) as tmp:
