@@ -97,7 +97,14 @@ def test_motors_off_device_and_hand_dissipate():
     assert energy[-1] < 0.02 * energy[0]
 
 
-SAMPLED_SIDE = ("computer.py", "passivity.py", "environment.py", "encoder.py", "vec.py")
+SAMPLED_SIDE = (
+    "computer.py",
+    "passivity.py",
+    "environment.py",
+    "encoder.py",
+    "vec.py",
+    "flexible_control.py",
+)
 
 
 @pytest.mark.parametrize("module", SAMPLED_SIDE)

@@ -3,8 +3,9 @@
 The continuous-time side (:mod:`.plant`, :mod:`.hand`: the Excalibur model and a human-hand
 impedance in MuJoCo) and the sampled side (:mod:`.computer`: :mod:`.encoder`,
 :mod:`.environment`, :mod:`.passivity`) meet once per sample at the encoders and the motors
-(:mod:`.loop`). Scenarios are YAML files (:mod:`.scenario`); runs give :class:`RunResult`
-arrays (:mod:`.results`).
+(:mod:`.loop`, one copy or a batch). Scenarios are YAML files (:mod:`.scenario`); runs give
+:class:`RunResult` arrays (:mod:`.results`). Beyond the seed paper: Z-width sweeps
+(:mod:`.sweep`), rerun recordings (:mod:`.viewer`) and the flexible link (:mod:`.flexible`).
 
 Sign convention (Ryu, Kim & Hannaford 2004): forces are those the device exerts on the VE, so
 ``f·Δx > 0`` is energy into the VE and a negative observer value is energy the VE generated.
@@ -14,7 +15,8 @@ Units are SI.
 from .computer import HapticComputer
 from .encoder import Encoder
 from .environment import FreeSpace, Spring, Wall, make_environment
-from .loop import make_computer, simulate, simulate_variants
+from .flexible import FlexResult, simulate_controllers, simulate_flexible
+from .loop import make_computer, simulate, simulate_batch, simulate_variants
 from .passivity import (
     PC_VARIANTS,
     PassivityController,
@@ -24,7 +26,7 @@ from .passivity import (
     predicted_energy,
     sampled_energy,
 )
-from .plant import Plant, build_model
+from .plant import BatchPlant, Plant, build_model
 from .results import RunResult, intra_sample_cases, summarize
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict, with_changes
 
@@ -32,7 +34,9 @@ __version__ = "0.1.0"
 
 __all__ = [
     "PC_VARIANTS",
+    "BatchPlant",
     "Encoder",
+    "FlexResult",
     "FreeSpace",
     "HapticComputer",
     "PCSettings",
@@ -54,6 +58,9 @@ __all__ = [
     "sampled_energy",
     "scenario_from_dict",
     "simulate",
+    "simulate_batch",
+    "simulate_controllers",
+    "simulate_flexible",
     "simulate_variants",
     "summarize",
     "with_changes",

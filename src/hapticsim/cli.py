@@ -176,9 +176,15 @@ def _cmd_compare(a: argparse.Namespace) -> int:
 
 def _cmd_validate(a: argparse.Namespace) -> int:
     s = load_scenario(a.scenario, a.set)
-    from .plant import build_model  # the MJCF must also load and compile
+    # The MJCF must also load and compile.
+    if s.system == "flexible_link":
+        from .flexible_plant import build_link
 
-    build_model(s)
+        build_link(s)
+    else:
+        from .plant import build_model
+
+        build_model(s)
     print(
         f"{a.scenario}: ok ({s.name}: {s.num_samples} samples at {s.sample_rate:g} Hz, "
         f"{s.steps_per_sample} physics steps each)"

@@ -182,6 +182,7 @@ class Plant:
         self._dev_qadr = self.layout.dev_qadr
         self.home = handle_home(self.model)
         self._limit = scenario.device.workspace
+        self._arm_schedule: dict[int, tuple] = {}  # sample -> new set-point velocity [m/s]
         if scenario.hand.enabled:
             self.script = setpoint_script(scenario)
             vel = self.script.sample_velocities(scenario.sample_period, scenario.num_samples)
@@ -226,7 +227,7 @@ class Plant:
         """Step one sample of physics. Returns None, or why the run diverged."""
         m, d = self.model, self.data
         t_start = d.time
-        if self.scenario.hand.enabled and self._k in self._arm_schedule:
+        if self._k in self._arm_schedule:
             v = self._arm_schedule[self._k]
             for i, a in enumerate(self.layout.arm):
                 d.ctrl[a] = v[i]
