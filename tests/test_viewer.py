@@ -10,18 +10,25 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from hapticsim import load_scenario, simulate_variants
-from hapticsim.viewer import ENERGIES, along_normal, rerun_executable, write_recording
+from hapticsim import load_scenario
+from hapticsim.viewer import ENERGIES, along_normal, rerun_executable
 
 from .conftest import WALL
 
 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
+    """A comparison written by the CLI, with the same runs' npz files to check it against."""
+    from hapticsim import RunResult
+    from hapticsim.cli import main
+
+    out = tmp_path_factory.mktemp("rrd")
     s = load_scenario(WALL, ["duration=0.2"])
-    runs = simulate_variants(s, ["old", "predictive"])
-    path = write_recording(s, runs, tmp_path_factory.mktemp("rrd") / "c.rrd")
-    return s, runs, path
+    args = ["--set", "duration=0.2", "--po", "old,predictive", "--quiet"]
+    assert main(["run", str(WALL), *args, "--out", str(out)]) == 0
+    assert main(["compare", str(WALL), *args, "--rrd", str(out / "c.rrd")]) == 0
+    runs = {v: RunResult.load(out / s.name / f"{v}.npz") for v in ("old", "predictive")}
+    return s, runs, out / "c.rrd"
 
 
 def _chunks(path):

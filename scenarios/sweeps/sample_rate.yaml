@@ -4,6 +4,7 @@
 name: sample_rate
 base: ../excalibur_wall_120k.yaml
 duration: 1.0
+tolerance: 1.0e-3        # J, as in zwidth_excalibur.yaml (3% of the impact's kinetic energy)
 set:
   physics.timestep: 2.5e-5
   analysis.window: null

@@ -233,7 +233,8 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
             f"diverged {row['diverged_fraction']:6.1%}  ({row['points']} points)"
         )
     took = info["seconds"]
-    print(f"wrote {folder}/ (results.csv, map_*.png, zwidth.png, sweep.json) in {took:.1f} s")
+    files = ", ".join(sorted(p.name for p in folder.iterdir() if not p.name.startswith(".")))
+    print(f"wrote {folder}/ ({files}) in {took:.1f} s")
     return 0
 
 

@@ -146,6 +146,7 @@ def resolution_figure(table: list[dict], path: Path) -> Path:
 
 STABILITY_COLORS = {"stable": "tab:green", "oscillating": "tab:orange", "diverged": "tab:red"}
 _LABELS = {
+    "sample_rate": "VE sample rate [Hz]",
     "environment.stiffness": "wall stiffness K [N/m]",
     "environment.damping": "wall damping B [N·s/m]",
 }

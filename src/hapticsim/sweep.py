@@ -432,7 +432,8 @@ def write_report(sweep: Sweep, out: Path) -> dict[str, Any]:
         kkey, bkey = sweep.keys[:2]
         first_rest = {k: str(sweep.points[0].values[k]) for k in sweep.keys[2:]}
         plane = [r for r in rows if all(r[k] == v for k, v in first_rest.items())]
-        b_dev = float(device_damping(base)[2]) if kkey == "environment.stiffness" else None
+        colgate = (kkey, bkey) == ("environment.stiffness", "environment.damping")
+        b_dev = float(device_damping(base)[2]) if colgate else None
         logx = sweep.spec.axes[0].logspace is not None
         for v in sweep.spec.variants:
             vr = [r for r in plane if r["variant"] == v]
