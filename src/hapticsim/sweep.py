@@ -52,7 +52,9 @@ from .scenario import (
     describe_error,
     load_scenario,
     read_yaml,
+    scenario_from_dict,
     shipped_scenario,
+    to_dict,
     with_changes,
 )
 
@@ -112,9 +114,9 @@ class Point:
 class Sweep:
     """A validated sweep: the spec, its base scenario and its points."""
 
-    def __init__(self, spec: SweepSpec):
+    def __init__(self, spec: SweepSpec, base: Scenario | None = None):
         self.spec = spec
-        self.base = self._base()
+        self.base = self._base() if base is None else base
         grids = [ax.grid() for ax in spec.axes]
         self.points = [
             Point(i, dict(zip([ax.key for ax in spec.axes], combo, strict=True)))
@@ -254,10 +256,11 @@ def jobs(sweep: Sweep, done: set[tuple[str, int]]) -> list[tuple[str, list[int]]
     return out
 
 
-def run_job(spec_data: dict, variant: str, indices: list[int], nthread: int) -> list[dict]:
-    """Simulate and classify one batch (a plain function of plain data, so that a dask worker
-    can run it)."""
-    sweep = Sweep(SweepSpec(**spec_data))
+def run_job(job_data: dict, variant: str, indices: list[int], nthread: int) -> list[dict]:
+    """Simulate and classify one batch: a plain function of plain data (the sweep and its
+    resolved base scenario), so that a dask worker on another machine needs no files."""
+    base = scenario_from_dict(job_data["base"], job_data["spec"]["source"])
+    sweep = Sweep(SweepSpec(**job_data["spec"]), base=base)
     scen = [sweep.scenario(sweep.points[i]) for i in indices]
     b_device = {}
     rows = []
@@ -348,7 +351,7 @@ def run_sweep(
         disable=not progress,
         smoothing=0.1,
     )
-    data = _spec_data(sweep)
+    data = {"spec": _spec_data(sweep), "base": to_dict(sweep.base)}
     finished = 0
     with bar:
         if dask_address is None:
