@@ -19,6 +19,7 @@ from tqdm import tqdm
 from .computer import HapticComputer
 from .encoder import Encoder
 from .environment import make_environment
+from .faults import FaultInjector
 from .passivity import PassivityController, PCSettings
 from .plant import BatchPlant, Plant
 from .results import ARRAYS, RunResult
@@ -56,19 +57,35 @@ def make_computer(s: Scenario | Sequence[Scenario], variant: str) -> HapticCompu
     )
 
 
-def _closed_loop(plant: Plant | BatchPlant, computer: HapticComputer, K: int, bar: tqdm):
+def _faults(s: Scenario) -> FaultInjector | None:
+    return FaultInjector(s.faults, s.sample_period, s.encoder.resolution) if s.faults.any else None
+
+
+def _closed_loop(
+    plant: Plant | BatchPlant,
+    computer: HapticComputer,
+    K: int,
+    bar: tqdm,
+    faults: FaultInjector | None = None,
+):
     """Run K samples; returns (rows, reason the loop stopped early or None). A row holds the
-    sample's values in :data:`~hapticsim.results.ARRAYS` order (after ``t``)."""
+    sample's values in :data:`~hapticsim.results.ARRAYS` order (after ``t``). ``faults``
+    stand between the two sides: on the readings going in and the commands coming out."""
     pc = computer.passivity
     rows: list[tuple] = []
     append = rows.append
     computer.reset(plant.read_encoders())
     for k in range(K):
-        command, x, f, f_pc = computer.step(plant.read_encoders())
+        counts = plant.read_encoders()
+        if faults is not None:
+            counts = faults.reading(k, counts)
+        command, x, f, f_pc = computer.step(counts)
         tr = plant.truth
         append((tr.x, x, f, f_pc, pc.W_sampled, pc.W_old, pc.W_pred, tr.energy, tr.energy_min))
         if k == K - 1:
             break
+        if faults is not None:
+            command = faults.command(k, command)
         plant.apply(command)
         stop = plant.advance()
         if stop is not None:
@@ -107,7 +124,9 @@ def simulate(
     else:
         plant.reset()
     with _bar(s, variant, progress) as bar:
-        rows, diverged = _closed_loop(plant, make_computer(s, variant), s.num_samples, bar)
+        rows, diverged = _closed_loop(
+            plant, make_computer(s, variant), s.num_samples, bar, _faults(s)
+        )
     cols = _columns(rows)
     return RunResult(
         s.name, variant, np.arange(len(rows)) * s.sample_period, **cols, diverged=diverged
@@ -135,7 +154,9 @@ def simulate_batch(
     s = scenarios[0]
     plant = BatchPlant(scenarios, nthread)
     with _bar(s, variant, progress, len(scenarios)) as bar:
-        rows, _ = _closed_loop(plant, make_computer(scenarios, variant), s.num_samples, bar)
+        rows, _ = _closed_loop(
+            plant, make_computer(scenarios, variant), s.num_samples, bar, _faults(s)
+        )
     cols = _columns(rows)
     out = []
     for b, sc in enumerate(scenarios):

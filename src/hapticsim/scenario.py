@@ -144,6 +144,36 @@ class PassivitySettings:
 
 
 @dataclass(frozen=True, config=_CONFIG)
+class Faults:
+    """Faults at the device's boundary (see :mod:`hapticsim.faults`); the defaults are none.
+
+    encoder_noise_counts: standard deviation of a Gaussian jitter added to every encoder
+        reading, rounded to whole counts [counts];
+    encoder_dropouts: windows ``[t_start, t_end]`` [s] in which the readings freeze at their
+        last value (a stalled bus);
+    command_delay: transport delay of the motor commands [samples]; the VE's books still
+        use the force it commanded, as a real VE would;
+    motor_dropouts: windows ``[t_start, t_end]`` [s] in which the amplifiers output nothing;
+    seed: of the noise generator (runs stay deterministic).
+    """
+
+    encoder_noise_counts: NonNegative = 0.0
+    encoder_dropouts: tuple[tuple[F, F], ...] = ()
+    command_delay: Annotated[int, Strict(), Field(ge=0, le=1000)] = 0
+    motor_dropouts: tuple[tuple[F, F], ...] = ()
+    seed: Annotated[int, Strict(), Field(ge=0)] = 0
+
+    @property
+    def any(self) -> bool:
+        return bool(
+            self.encoder_noise_counts
+            or self.encoder_dropouts
+            or self.command_delay
+            or self.motor_dropouts
+        )
+
+
+@dataclass(frozen=True, config=_CONFIG)
 class Analysis:
     """How runs are summarised.
 
@@ -230,6 +260,7 @@ class Scenario:
     initial: Initial = Initial()
     environment: EnvironmentSettings = EnvironmentSettings()
     passivity: PassivitySettings = PassivitySettings()
+    faults: Faults = Faults()
     analysis: Analysis = Analysis()
     system: Literal["haptic", "flexible_link"] = "haptic"
     link: Link = Link()
@@ -451,6 +482,7 @@ __all__ = [
     "Device",
     "EncoderSettings",
     "EnvironmentSettings",
+    "Faults",
     "Hand",
     "Initial",
     "Link",

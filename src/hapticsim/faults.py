@@ -1,0 +1,68 @@
+"""Faults at the device's boundary: what a real rig can do to the signals between the
+continuous-time side and the sampled side, applied exactly there (the plant and the computer
+are unchanged).
+
+- encoder noise: Gaussian jitter of the readings, rounded to whole counts;
+- encoder dropouts: the readings freeze at their last value for a time window;
+- command delay: motor commands reach the amplifiers ``d`` samples late (zero before);
+- motor dropouts: the amplifiers output nothing for a time window.
+
+The VE keeps booking the force it commanded (it cannot know better), so a delay or a motor
+dropout makes its observers disagree with the true port energy: eq. (4)'s premise, that the
+commanded force is the one held, no longer holds. Deterministic for a given seed.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from .scenario import Faults
+from .vec import Vec
+
+
+def _inside(t: float, windows: tuple) -> bool:
+    return any(a <= t <= b for a, b in windows)
+
+
+class FaultInjector:
+    """Applies a scenario's :class:`~hapticsim.scenario.Faults` to one run (or a batch)."""
+
+    def __init__(self, faults: Faults, sample_period: float, encoder_resolution: float):
+        self.f = faults
+        self.T = sample_period
+        self.rng = np.random.default_rng(faults.seed)
+        # An ideal encoder's "count" is a metre: its noise is then in units of 1 µm.
+        self.count = 1.0 if encoder_resolution > 0 else 1e-6
+        self._last: Vec | None = None
+        self._queue: deque = deque()
+
+    def reading(self, k: int, counts: Vec) -> Vec:
+        """The counts the computer sees at sample k."""
+        if self._last is not None and _inside(k * self.T, self.f.encoder_dropouts):
+            return self._last
+        if self.f.encoder_noise_counts:
+            shape = np.shape(counts[0])
+            noise = np.round(self.rng.normal(0.0, self.f.encoder_noise_counts, (3, *shape)))
+            counts = tuple(
+                c + n * self.count for c, n in zip(counts, _as(noise, counts), strict=True)
+            )
+        self._last = counts
+        return counts
+
+    def command(self, k: int, command: Vec) -> Vec:
+        """The command the amplifiers apply over sample k."""
+        zero = tuple(c * 0.0 for c in command)
+        if self.f.command_delay:
+            self._queue.append(command)
+            command = self._queue.popleft() if len(self._queue) > self.f.command_delay else zero
+        if _inside(k * self.T, self.f.motor_dropouts):
+            return zero
+        return command
+
+
+def _as(noise: np.ndarray, like: Vec) -> Any:
+    """Noise components as floats for a single run, arrays for a batch."""
+    return [float(n) for n in noise] if np.ndim(like[0]) == 0 else list(noise)
