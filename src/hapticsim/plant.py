@@ -223,25 +223,20 @@ class Plant:
         # Force the device exerts on the VE port: minus what the motors exert on the device.
         self._f = (-command[0], -command[1], -command[2])
 
-    def advance(self) -> str | None:
-        """Step one sample of physics. Returns None, or why the run diverged."""
+    def _step_metered(self, x: tuple) -> float:
+        """Step one sample; return the lowest port energy inside it relative to its start [J]
+        (<= 0; the force on the port is constant over the sample, so that is the lowest of
+        f·q(t) - f·q(t_k) over the physics steps)."""
         m, d = self.model, self.data
-        t_start = d.time
-        if self._k in self._arm_schedule:
-            v = self._arm_schedule[self._k]
-            for i, a in enumerate(self.layout.arm):
-                d.ctrl[a] = v[i]
-        self._k += 1
-        x = self.truth.x
         f0, f1, f2 = self._f
         ix, iy, iz = self._dev_qadr
         item = d.qpos.item
         step = mujoco.mj_step
         loaded = [i for i, f in enumerate(self._f) if f != 0.0]
         if not loaded:
-            mujoco.mj_step(m, d, nstep=self.steps)
-            dip = 0.0
-        elif len(loaded) == 1:
+            step(m, d, nstep=self.steps)
+            return 0.0
+        if len(loaded) == 1:
             # One loaded axis (e.g. a wall whose normal is a device axis): the port energy
             # f q is lowest where q is at an extreme, so track the extremes of q.
             i = loaded[0]
@@ -254,17 +249,32 @@ class Plant:
                     lo = v
                 elif v > hi:
                     hi = v
-            dip = f * ((lo if f > 0.0 else hi) - x[i])
-        else:
-            # Step by step to catch energy the port gives out and takes back inside a sample.
-            e_start = f0 * x[0] + f1 * x[1] + f2 * x[2]
-            e_low = e_start
-            for _ in range(self.steps):
-                step(m, d)
-                e = f0 * item(ix) + f1 * item(iy) + f2 * item(iz)
-                if e < e_low:
-                    e_low = e
-            dip = e_low - e_start
+            return f * ((lo if f > 0.0 else hi) - x[i])
+        e_start = f0 * x[0] + f1 * x[1] + f2 * x[2]
+        e_low = e_start
+        for _ in range(self.steps):
+            step(m, d)
+            e = f0 * item(ix) + f1 * item(iy) + f2 * item(iz)
+            if e < e_low:
+                e_low = e
+        return e_low - e_start
+
+    def advance(self) -> str | None:
+        """Step one sample of physics, physics step by physics step while the motors push (to
+        catch energy the port gives out and takes back inside a sample, Section IV). Returns
+        None, or why the run diverged."""
+        d = self.data
+        t_start = d.time
+        if self._k in self._arm_schedule:
+            v = self._arm_schedule[self._k]
+            for i, a in enumerate(self.layout.arm):
+                d.ctrl[a] = v[i]
+        self._k += 1
+        x = self.truth.x
+        dip = self._step_metered(x)
+        f0, f1, f2 = self._f
+        item = d.qpos.item
+        ix, iy, iz = self._dev_qadr
         x_new = (item(ix), item(iy), item(iz))
         gain = f0 * (x_new[0] - x[0]) + f1 * (x_new[1] - x[1]) + f2 * (x_new[2] - x[2])
         x = x_new
