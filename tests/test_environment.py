@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hapticsim.environment import FreeSpace, Spring, Wall, unit
+from hapticsim.environment import FreeSpace, Spring, Wall, penetration, unit
 
 T = 1e-3
 
@@ -13,7 +13,7 @@ def test_wall_pushes_out_only_inside():
     assert w.force((0.0, 0.0, 1e-3), (0.0, 0.0, 0.0)) == (-0.0, -0.0, -0.0)
     f = w.force((0.0, 0.0, -1e-3), (0.0, 0.0, 0.0))
     assert f == pytest.approx((0.0, 0.0, -100.0))  # the VE pushes the device up with +100 N
-    assert w.penetration((0.0, 0.0, -1e-3)) == pytest.approx(1e-3)
+    assert penetration(w.normal, w.offset, (0.0, 0.0, -1e-3)) == pytest.approx(1e-3)
 
 
 def test_wall_damping_never_pulls():

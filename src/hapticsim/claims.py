@@ -70,7 +70,8 @@ def bounces(r: RunResult, scenario: Any) -> Bounces:
     return Bounces(eps, settled_contact(eps, r.t[:n], a.settle_time), heights)
 
 
-def _claim(id_, figure, words, measured, unit, threshold, holds, how) -> Claim:
+def make_claim(id_, figure, words, measured, unit, threshold, holds, how) -> Claim:
+    """A :class:`Claim`, with a non-finite measurement stored as None (JSON has no NaN)."""
     m = None if measured is None or not np.isfinite(measured) else float(measured)
     return Claim(id_, figure, words, m, unit, threshold, bool(holds), how)
 
@@ -83,7 +84,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
 
     n_old = len(b_old.separations)
     out.append(
-        _claim(
+        make_claim(
             "fig5.oscillation",
             "Fig. 5",
             "the system is unstable, resulting in an oscillation",
@@ -98,7 +99,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     h = b_old.heights
     ratio = (h[-1] / h[-4]) ** (1 / 3) if len(h) >= 4 else float("nan")
     out.append(
-        _claim(
+        make_claim(
             "fig5.no_decay",
             "Fig. 5",
             "contacts keep coming and their amplitude does not decay",
@@ -113,7 +114,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     )
     w_old_min = float(old.W_old.min())
     out.append(
-        _claim(
+        make_claim(
             "fig5.po_positive",
             "Fig. 5(c)",
             "the measured energy level (PO value) remains positive",
@@ -127,7 +128,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     first_sep = b_old.episodes[0].end if b_old.episodes and b_old.episodes[0].separated else None
     w6 = float(old.W_sampled[first_sep]) if first_sep is not None else float("nan")
     out.append(
-        _claim(
+        make_claim(
             "fig6.negative_after_first_bounce",
             "Fig. 6",
             "the new passivity measure becomes negative after the first bounce",
@@ -147,7 +148,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     for key, fig, run, b, words in stabilised:
         n = len(b.separations)
         out.append(
-            _claim(
+            make_claim(
                 f"{key}.stabilised",
                 fig,
                 words,
@@ -162,7 +163,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     dips = [_dip_at_end(sampled, c) for c in b_s.separations]
     frac = float(np.mean(dips)) if dips else float("nan")
     out.append(
-        _claim(
+        make_claim(
             "fig7.dips_each_bounce",
             "Fig. 7(c)",
             "the actual energy value crossed down to negative values at the end of each bounce",
@@ -177,7 +178,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     )
     e7, e8 = float(sampled.E_true.min()), float(pred.E_true.min())
     out.append(
-        _claim(
+        make_claim(
             "fig8.above_zero_literal",
             "Fig. 8",
             "we could make the actual energy value stay above zero (taken literally)",
@@ -191,7 +192,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     )
     ratio = e7 / e8 if e8 < 0 else float("inf")
     out.append(
-        _claim(
+        make_claim(
             "fig8.above_zero",
             "Figs. 7-8",
             "the actual energy stays above zero, while in Fig. 7 it crossed down to negative "
@@ -208,7 +209,7 @@ def evaluate(runs: dict[str, RunResult], scenario: Any) -> list[Claim]:
     cases = {v: intra_sample_cases(runs[v]) for v in ("old", "sampled", "predictive")}
     hidden = sum(c["hidden"] for c in cases.values())
     out.append(
-        _claim(
+        make_claim(
             "sec4.hidden_activity",
             "Sec. IV / Fig. 4",
             "a sample can be sampled passive yet continuous active (power and energy go negative "

@@ -38,14 +38,15 @@ class Wall:
         """f2(k) [N], the force on the VE (= minus the force on the device)."""
         ops = ops_for(x[0])
         n = self.normal
-        depth = self.offset - dot(n, x)
+        depth = penetration(n, self.offset, x)
         push = self.stiffness * depth - self.damping * dot(n, dx) / self.sample_period
         push = ops.where(depth > 0.0, ops.maximum(push, 0.0), 0.0)
         return scale(-push, n)
 
-    def penetration(self, x: Vec) -> Any:
-        """δ [m]: depth inside the wall (negative outside)."""
-        return self.offset - dot(self.normal, x)
+
+def penetration(normal: Vec, offset: Any, x: Vec) -> Any:
+    """δ = offset - n·x [m]: depth inside the wall of unit normal n (negative outside)."""
+    return offset - dot(normal, x)
 
 
 @dataclass(frozen=True)

@@ -182,14 +182,13 @@ def flexible_claims(
     runs: dict[str, FlexResult], s: Scenario, uncapped: FlexResult | None = None
 ) -> list:
     """The claims of ``reproduce flexible``, measured on the runs' arrays."""
-    from .claims import Claim
+    from .claims import make_claim
 
     m = {c: metrics(r, s) for c, r in runs.items()}
     out = []
 
     def claim(id_, words, measured, unit, threshold, holds, how):
-        val = None if measured is None or not np.isfinite(measured) else float(measured)
-        out.append(Claim(id_, "flexible link", words, val, unit, threshold, bool(holds), how))
+        out.append(make_claim(id_, "flexible link", words, measured, unit, threshold, holds, how))
 
     claim(
         "flex.tip_pd_unstable",

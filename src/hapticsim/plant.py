@@ -203,11 +203,6 @@ class Plant:
         self._f = (0.0, 0.0, 0.0)
         self.truth = Truth(tuple(float(d.qpos[i]) for i in self._dev_qadr), 0.0, 0.0)
 
-    @property
-    def time(self) -> float:
-        """Simulated time [s]."""
-        return float(self.data.time)
-
     # --- the device's boundary ---------------------------------------------------------------
 
     def read_encoders(self) -> tuple:

@@ -157,9 +157,11 @@ class Contact:
 
 
 def penetration(x: np.ndarray, normal: tuple, offset: float) -> np.ndarray:
-    """Depth inside the wall ``offset - n·x`` [m] for positions (K, 3); n is normalised."""
-    n = np.asarray(normal, dtype=float)
-    return offset - x @ (n / np.linalg.norm(n))
+    """Depth inside the wall [m] for positions (K, 3) (the VE's formula, on all samples)."""
+    from .environment import penetration as depth
+    from .environment import unit
+
+    return depth(unit(normal), offset, x.T)
 
 
 def contacts(depth: np.ndarray, separation: float) -> list[Contact]:

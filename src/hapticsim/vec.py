@@ -77,8 +77,3 @@ ARRAY = _ArrayOps()
 def ops_for(component: Any) -> _ScalarOps | _ArrayOps:
     """The ops namespace for a vector component or scalar: ARRAY for NumPy arrays, else SCALAR."""
     return ARRAY if isinstance(component, np.ndarray) else SCALAR
-
-
-def as_batch(v: Vec, batch: int) -> np.ndarray:
-    """A vector (tuple or array) broadcast to an array of shape (3, batch)."""
-    return np.broadcast_to(np.asarray(v, dtype=float).reshape(3, -1), (3, batch)).copy()

@@ -20,7 +20,7 @@ from urllib.parse import quote, urlparse
 
 import numpy as np
 
-from .viewer import rerun_executable
+from .viewer import ENERGY_COLORS, VARIANT_COLORS, rerun_executable
 
 CHROMIUM_FLAGS = [
     "--no-sandbox",
@@ -96,8 +96,8 @@ def _wait_for_port(port: int, proc: subprocess.Popen, timeout: float = 30.0) -> 
     raise TimeoutError(f"the rerun web viewer did not open port {port} in {timeout:g} s")
 
 
-# Colours the recording draws with (viewer.py): the variants' lines and the device's stages.
-PLOT_COLORS = np.array([(214, 39, 40), (255, 127, 14), (31, 119, 180), (44, 160, 44)])
+# The colours the recording's lines are drawn with (viewer.py).
+PLOT_COLORS = np.array(sorted(set(VARIANT_COLORS.values()) | set(ENERGY_COLORS.values())))
 
 
 def rendered(png: bytes) -> dict[str, float]:
