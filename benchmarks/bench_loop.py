@@ -3,6 +3,8 @@
 Prints ratios (robust on a noisy machine), not just seconds:
 - full / bare: ``simulate()`` (plant + VE + all observers + PC + logging + result arrays)
   against ``mj_step(m, d, nstep=N)`` once per sample over the same simulated time;
+- full / replay: the same, against the bare loop replaying the run's recorded commands (the
+  same solver work as the run: a hand pressing on a wall costs MuJoCo more than a free one);
 - real-time factor: simulated seconds per wall second of the full loop.
 Target (issue "Core testbed"): at most 1.3x, and at least 15x faster than real time.
 
@@ -29,6 +31,26 @@ def bare_loop(s) -> float:
     m, d, n = p.model, p.data, p.steps
     t0 = time.perf_counter()
     for _ in range(s.num_samples - 1):
+        mujoco.mj_step(m, d, nstep=n)
+    return time.perf_counter() - t0
+
+
+def replay_loop(s, r, plant: Plant) -> float:
+    """The bare loop driven open loop by a run's recorded commands (and the hand's set-point
+    schedule), so that MuJoCo does exactly the run's work: the ratio against it is the closed
+    loop's own overhead."""
+    plant.reset()
+    m, d, n = plant.model, plant.data, plant.steps
+    cmd = -r.f_ve
+    motor, arm = plant.layout.motor, plant.layout.arm
+    schedule = plant._arm_schedule
+    t0 = time.perf_counter()
+    for k in range(s.num_samples - 1):
+        ctrl = d.ctrl
+        ctrl[motor[0]], ctrl[motor[1]], ctrl[motor[2]] = cmd[k]
+        if k in schedule:
+            for i, a in enumerate(arm):
+                ctrl[a] = schedule[k][i]
         mujoco.mj_step(m, d, nstep=n)
     return time.perf_counter() - t0
 
@@ -63,16 +85,19 @@ def main() -> None:
         f"plant setup (MJCF to compiled model): {1e3 * min(setup_time(s) for _ in range(5)):.1f} ms"
     )
     for variant in ("none", "predictive"):
-        ratios, rtf = [], []
-        for _ in range(args.repeat):  # interleaved so drifts in machine load hit both
+        ratios, replays, rtf = [], [], []
+        run = simulate(s, variant, plant=plant)
+        for _ in range(args.repeat):  # interleaved so drifts in machine load hit all three
             b = bare_loop(s)
             f = full_loop(s, variant, plant)
+            rp = replay_loop(s, run, plant)
             ratios.append(f / b)
+            replays.append(f / rp)
             rtf.append(s.duration / f)
         print(
             f"{variant:>10}: full/bare = {statistics.median(ratios):.3f}x "
-            f"(min {min(ratios):.3f}, max {max(ratios):.3f}); "
-            f"real-time factor {statistics.median(rtf):.1f}x"
+            f"(min {min(ratios):.3f}, max {max(ratios):.3f}); full/replay = "
+            f"{statistics.median(replays):.3f}x; real-time factor {statistics.median(rtf):.1f}x"
         )
     logging_cost(max(2, args.repeat // 2))
 

@@ -201,6 +201,7 @@ class Plant:
         mujoco.mj_forward(m, d)
         self._k = 0
         self._f = (0.0, 0.0, 0.0)
+        self._loaded: list[int] = []  # the axes carrying a VE-port force this sample
         self.truth = Truth(tuple(float(d.qpos[i]) for i in self._dev_qadr), 0.0, 0.0)
 
     # --- the device's boundary ---------------------------------------------------------------
@@ -213,10 +214,11 @@ class Plant:
         """Motor forces [N] on the axes, held until the next sample (ZOH). The sampled side
         saturates its commands at the device limit; MuJoCo's ctrlrange is the same limit."""
         ctrl = self.data.ctrl
-        for i, a in enumerate(self.layout.motor):
-            ctrl[a] = command[i]
+        a, b, c = self.layout.motor
+        ctrl[a], ctrl[b], ctrl[c] = command
         # Force the device exerts on the VE port: minus what the motors exert on the device.
-        self._f = (-command[0], -command[1], -command[2])
+        f = self._f = (-command[0], -command[1], -command[2])
+        self._loaded = [i for i in (0, 1, 2) if f[i] != 0.0]
 
     def _step_metered(self, x: tuple) -> float:
         """Step one sample; return the lowest port energy inside it relative to its start [J]
@@ -227,7 +229,7 @@ class Plant:
         ix, iy, iz = self._dev_qadr
         item = d.qpos.item
         step = mujoco.mj_step
-        loaded = [i for i, f in enumerate(self._f) if f != 0.0]
+        loaded = self._loaded
         if not loaded:
             step(m, d, nstep=self.steps)
             return 0.0
