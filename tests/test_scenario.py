@@ -95,3 +95,19 @@ def test_yaml_exponents_are_numbers(tmp_path):
     f.write_text("name: e\nenvironment: {stiffness: 1.2e5}\nencoder: {resolution: 1e-6}\n")
     s = load_scenario(f)
     assert s.environment.stiffness == 1.2e5 and s.encoder.resolution == 1e-6
+
+
+def test_every_key_is_reachable_with_set():
+    """Each dotted key of the reference can be set from the command line (to its default)."""
+    import json
+
+    from hapticsim.scenario import key_reference, leaf_keys
+
+    keys = leaf_keys()
+    assert len(keys) > 50
+    overrides = [f"{k}={json.dumps(v)}" for k, v in keys]
+    s = load_scenario(WALL, overrides)
+    assert s.hand.enabled and s.environment.stiffness == 120_000.0  # the defaults, applied
+    text = key_reference()
+    for k, _ in keys:
+        assert f"  {k}: " in text

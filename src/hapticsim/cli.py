@@ -238,6 +238,13 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_keys(a: argparse.Namespace) -> int:
+    from .scenario import key_reference
+
+    print(key_reference())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="hapticsim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -307,6 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
+
+    keys = sub.add_parser("keys", help="every scenario key: units, type, default, allowed range")
+    keys.set_defaults(func=_cmd_keys)
 
     val = sub.add_parser("validate", help="check a scenario without running it")
     scenario_args(val)

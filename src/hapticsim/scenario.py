@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import math
 import re
 from collections.abc import Iterable, Mapping
@@ -498,3 +499,82 @@ __all__ = [
     "to_dict",
     "with_changes",
 ]
+
+
+# --- reference of the keys ------------------------------------------------------------------
+
+
+def _constraints(annotation: Any, metadata: Iterable) -> list[str]:
+    """Bounds like '> 0', '<= 10' from a field's metadata and nested Annotated/Optional args."""
+    import typing
+
+    out = []
+    for m in metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                out.append(f"{sym} {v:g}")
+        if hasattr(m, "metadata"):
+            out += _constraints(None, m.metadata)
+    for arg in typing.get_args(annotation) if annotation is not None else ():
+        if typing.get_origin(arg) is typing.Annotated:
+            out += _constraints(None, arg.__metadata__)
+    return out
+
+
+def _type_name(annotation: Any) -> str:
+    import types
+    import typing
+
+    if typing.get_origin(annotation) is typing.Annotated:
+        return _type_name(typing.get_args(annotation)[0])
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return " | ".join(_type_name(a) for a in typing.get_args(annotation))
+    if typing.get_origin(annotation) is typing.Literal:
+        return " | ".join(repr(a) for a in typing.get_args(annotation))
+    if typing.get_origin(annotation) is tuple:
+        return "list"
+    return getattr(annotation, "__name__", str(annotation)).replace("NoneType", "null")
+
+
+def leaf_keys() -> list[tuple[str, Any]]:
+    """Every dotted scenario key with its default (``required`` keys have no default)."""
+    out = []
+
+    def walk(cls: Any, prefix: str) -> None:
+        for name, info in cls.__pydantic_fields__.items():
+            if name == "source":
+                continue
+            if is_dataclass(info.default):
+                walk(type(info.default), f"{prefix}{name}.")
+            elif not info.is_required():
+                out.append((f"{prefix}{name}", to_dict(info.default)))
+
+    walk(Scenario, "")
+    return out
+
+
+def key_reference() -> str:
+    """Every scenario key: section by section, its documentation (units), then each key's
+    type, default and allowed range. ``hapticsim keys`` prints it."""
+    lines = []
+
+    def section(cls: Any, prefix: str) -> None:
+        doc = " ".join((cls.__doc__ or "").split())
+        lines.append(f"[{prefix.rstrip('.') or 'top level'}] {doc}")
+        nested = []
+        for name, info in cls.__pydantic_fields__.items():
+            if name == "source":
+                continue
+            if is_dataclass(info.default):
+                nested.append((type(info.default), f"{prefix}{name}."))
+                continue
+            rng = ", ".join(_constraints(info.annotation, info.metadata)) or "-"
+            default = "required" if info.is_required() else json.dumps(to_dict(info.default))
+            kind = _type_name(info.annotation)
+            lines.append(f"  {prefix}{name}: {kind}; default {default}; range {rng}")
+        for sub, p in nested:
+            section(sub, p)
+
+    section(Scenario, "")
+    return "\n".join(lines)
