@@ -117,6 +117,12 @@ def test_pc_zero_displacement_keeps_deficit():
     assert pc_force(-1.0, (0.0, 0.0, 1e-9))[2] == pytest.approx(1e9)
 
 
+def _roundoff(h: dict, k: int) -> float:
+    """Float noise of W(k+1) = W(k) + f(k)·dx(k+1): the sum cancels terms of these sizes (an
+    uncapped PC after a tiny dx can command 1e7 N, making them large)."""
+    return 1e-12 + 1e-13 * (abs(h["W"][k]) + abs(dot(h["f"][k], h["dx"][k + 1])))
+
+
 @settings(max_examples=150, deadline=None)
 @given(st.lists(step, min_size=3, max_size=80), st.floats(5e3, 2e5))
 def test_eq11_one_axis(steps, K):
@@ -130,7 +136,7 @@ def test_eq11_one_axis(steps, K):
         if h["f_pc"][k] != (0.0, 0.0, 0.0):
             dxk, dxn = h["dx"][k][2], h["dx"][k + 1][2]
             expect = h["W"][k] * (1 - dxn / dxk)
-            assert h["W"][k + 1] == pytest.approx(expect, rel=1e-7, abs=1e-12)
+            assert h["W"][k + 1] == pytest.approx(expect, rel=1e-7, abs=_roundoff(h, k))
 
 
 def test_eq11_was_exercised():
@@ -162,7 +168,7 @@ def test_eq11_vector_form(steps):
         r = dot(dxk, dxn) / dot(dxk, dxk)
         resid = sub(dxn, tuple(r * c for c in dxk))
         expect = h["W"][k] * (1 - r) + dot(h["f2"][k], resid)
-        assert h["W"][k + 1] == pytest.approx(expect, rel=1e-7, abs=1e-12)
+        assert h["W"][k + 1] == pytest.approx(expect, rel=1e-7, abs=_roundoff(h, k))
 
 
 @pytest.mark.parametrize("variant", list(PC_VARIANTS))
