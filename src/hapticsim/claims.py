@@ -9,14 +9,12 @@ than ``analysis.separation`` within ``analysis.window``.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
-from .results import Contact, RunResult, contacts, intra_sample_cases, penetration, settled_contact
-from .results import window_end as _window_end
+from .results import Contact, RunResult, bounces, intra_sample_cases
 
 FIGURE_VARIANTS = {"fig5": "old", "fig6": "old", "fig7": "sampled", "fig8": "predictive"}
 """Which run each figure shows."""
@@ -44,30 +42,6 @@ class Claim:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-@dataclass(frozen=True)
-class Bounces:
-    """Contact structure of one run inside the analysis window."""
-
-    episodes: list[Contact]
-    settled: Contact | None
-    heights: np.ndarray  # m: the largest height above the wall in each gap between contacts
-
-    @property
-    def separations(self) -> list[Contact]:
-        """The bounces: contacts ended by a separation, before contact became continuous."""
-        before = [c for c in self.episodes if self.settled is None or c.start < self.settled.start]
-        return [c for c in before if c.separated]
-
-
-def bounces(r: RunResult, scenario: Any) -> Bounces:
-    env, a = scenario.environment, scenario.analysis
-    n = _window_end(r, scenario)
-    depth = penetration(r.x_true[:n], env.normal, env.offset)
-    eps = contacts(depth, a.separation)
-    heights = np.array([-depth[c.end : nxt.start].min() for c, nxt in itertools.pairwise(eps)])
-    return Bounces(eps, settled_contact(eps, r.t[:n], a.settle_time), heights)
 
 
 def make_claim(id_, figure, words, measured, unit, threshold, holds, how) -> Claim:

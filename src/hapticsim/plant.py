@@ -22,6 +22,7 @@ import numpy as np
 from .encoder import Encoder
 from .hand import AXES, SetpointScript, add_hand, balanced_hand_position
 from .scenario import Scenario, ScenarioError, to_dict
+from .vec import dot, sub
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -269,11 +270,10 @@ class Plant:
         self._k += 1
         x = self.truth.x
         dip = self._step_metered(x)
-        f0, f1, f2 = self._f
         item = d.qpos.item
         ix, iy, iz = self._dev_qadr
         x_new = (item(ix), item(iy), item(iz))
-        gain = f0 * (x_new[0] - x[0]) + f1 * (x_new[1] - x[1]) + f2 * (x_new[2] - x[2])
+        gain = dot(self._f, sub(x_new, x))  # eq. (4) over this sample, true positions
         x = x_new
         energy = self.truth.energy
         self.truth = Truth(x, energy + gain, energy + dip)
@@ -407,9 +407,8 @@ class BatchPlant:
         e = np.einsum("bni,ib->bn", q - x0.T[:, None, :], f)
         x = q[:, -1, :].T.copy()
         energy = self.truth.energy
-        self.truth = Truth(
-            x, energy + np.sum(f * (x - x0), axis=0), energy + np.minimum(e.min(axis=1), 0.0)
-        )
+        gain = dot(f, sub(x, x0))  # eq. (4) over this sample, as in Plant.advance
+        self.truth = Truth(x, energy + gain, energy + np.minimum(e.min(axis=1), 0.0))
         bad = ~np.all(np.abs(x) < self._limit, axis=0) | (self._time <= t_before)
         for b in np.flatnonzero(bad & (self.good == self.scenario.num_samples)):
             self.good[b] = self._k

@@ -22,6 +22,7 @@ E_min_intra(K,)    minimum of the continuous energy over [t_k-1, t_k] [J] (Secti
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import tempfile
@@ -219,6 +220,32 @@ def window_end(r: RunResult, scenario: Any) -> int:
     return len(r.t) if w is None else int(np.searchsorted(r.t, w, side="right"))
 
 
+@dataclass(frozen=True)
+class Bounces:
+    """Contact structure of one run inside the analysis window."""
+
+    depth: np.ndarray  # m: penetration at each sample of the window
+    episodes: list[Contact]
+    settled: Contact | None
+    heights: np.ndarray  # m: the largest height above the wall in each gap between contacts
+
+    @property
+    def separations(self) -> list[Contact]:
+        """The bounces: contacts ended by a separation, before contact became continuous."""
+        before = [c for c in self.episodes if self.settled is None or c.start < self.settled.start]
+        return [c for c in before if c.separated]
+
+
+def bounces(r: RunResult, scenario: Any) -> Bounces:
+    """The contacts of a run with its scenario's wall, inside ``analysis.window``."""
+    env, a = scenario.environment, scenario.analysis
+    n = window_end(r, scenario)
+    depth = penetration(r.x_true[:n], env.normal, env.offset)
+    eps = contacts(depth, a.separation)
+    heights = np.array([-depth[c.end : nxt.start].min() for c, nxt in itertools.pairwise(eps)])
+    return Bounces(depth, eps, settled_contact(eps, r.t[:n], a.settle_time), heights)
+
+
 def summarize(r: RunResult, scenario: Any) -> dict[str, Any]:
     """The numbers a reader wants first (the ``summary.json`` entry of a variant)."""
     env = scenario.environment
@@ -229,15 +256,12 @@ def summarize(r: RunResult, scenario: Any) -> dict[str, Any]:
         "diverged_reason": r.diverged,
     }
     if env.type == "wall":
-        depth = penetration(r.x_true[: window_end(r, scenario)], env.normal, env.offset)
-        eps = contacts(depth, scenario.analysis.separation)
-        settled = settled_contact(eps, r.t, scenario.analysis.settle_time)
-        before = eps if settled is None else [c for c in eps if c.start < settled.start]
+        b = bounces(r, scenario)
         out.update(
-            contacts=len(eps),
-            bounces=sum(c.separated for c in before),
-            continuous_contact_from_s=None if settled is None else float(r.t[settled.start]),
-            max_penetration_m=float(max(depth.max(), 0.0)),
+            contacts=len(b.episodes),
+            bounces=len(b.separations),
+            continuous_contact_from_s=None if b.settled is None else float(r.t[b.settled.start]),
+            max_penetration_m=float(max(b.depth.max(), 0.0)),
         )
     for name in ("W_sampled", "W_old", "W_pred", "E_true", "E_min_intra"):
         out[f"min_{name}_J"] = float(getattr(r, name).min())
