@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import strategies as st
 
 from .reference_model import AxisParams, ReferenceRun, dense_grid, simulate_reference
@@ -143,18 +144,22 @@ def total_variation(f: np.ndarray) -> float:
 
 def check_interface(cls: Any, settings: Any, device: Any, **kwargs: Any) -> None:
     """The contract the method registry relies on (SEAMS.md, "Method registry"): a name, the
-    observers by name, frozen settings whose RANGES cover every field and hold the defaults,
-    the constructor, and reset/step/observed for one run (floats) and a batch of 2."""
+    observers by name, a frozen settings section (``hapticsim.settings.section``) whose every
+    key has a unit and a doc and whose defaults validate, the constructor, and
+    reset/step/observed for one run (floats) and a batch of 2."""
     import dataclasses
+
+    import pydantic
 
     assert isinstance(cls.name, str) and cls.name
     assert len(cls.observers) == len(set(cls.observers)) > 0
-    fields = {f.name: f for f in dataclasses.fields(settings)}
-    assert set(type(settings).RANGES) == set(fields)
-    defaults = type(settings)()
-    for key, (low, high) in type(settings).RANGES.items():
-        value = getattr(defaults, key)
-        assert value is None or low <= value <= high, key
+    fields = type(settings).__pydantic_fields__
+    assert fields
+    for key, info in fields.items():
+        assert info.description and info.json_schema_extra["unit"], key
+    type(settings)()  # the defaults are inside the declared bounds
+    with pytest.raises(pydantic.ValidationError):
+        type(settings)(**{next(iter(fields)): -1e300})  # and a bound is enforced
     try:
         settings.__setattr__(next(iter(fields)), None)
     except dataclasses.FrozenInstanceError:

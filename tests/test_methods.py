@@ -24,6 +24,15 @@ from .conftest import WALL
 from .test_viewer import _chunks, _rgb, _scalars
 
 SEED = ["none", "old", "sampled", "predictive"]
+# the shipped methods beyond the seed (sampled/methods/), in the registry's order
+SHIPPED = [
+    *SEED,
+    "energy_bounding",
+    "force_bounding",
+    "reference_energy",
+    "virtual_coupling",
+    "windowed",
+]
 
 
 @section
@@ -64,7 +73,7 @@ SETS = [a for x in SHORT for a in ("--set", x)]
 
 
 def test_the_seed_comes_first_and_the_new_method_after():
-    assert methods.names() == [*SEED, "extra_damping"]
+    assert methods.names() == [*SHIPPED, "extra_damping"]
     assert methods.method_class("extra_damping") is ExtraDamping
 
 
@@ -88,7 +97,7 @@ def test_its_settings_are_keys_with_units_and_ranges():
             "allowed [0, 1000] N·s/m)",
         ),
         ("methods.extra_damping.b=1", "methods.extra_damping.b: unknown key (allowed: damping)"),
-        ("methods.bogus.x=1", "methods.bogus: unknown method (methods with settings: extra"),
+        ("methods.bogus.x=1", "methods.bogus: unknown method (methods with settings: energy_"),
         ("methods.predictive.x=1", "methods.predictive: has no settings (methods with settings"),
         ("methods=3", "methods: expected a mapping of method names to their settings"),
     ],
@@ -126,7 +135,7 @@ def test_cli_npz_and_summary(tmp_path, capsys):
     args = ["run", str(WALL), *SETS, "--quiet"]
     assert main([*args, "--po", "all", "--out", str(out)]) == 0
     folder = out / "excalibur_wall_120k"
-    assert sorted(p.stem for p in folder.glob("*.npz")) == sorted([*SEED, "extra_damping"])
+    assert sorted(p.stem for p in folder.glob("*.npz")) == sorted([*SHIPPED, "extra_damping"])
     r = RunResult.load(folder / "extra_damping.npz")
     assert list(r.observers) == [*LEDGER, "W_extra"]
     assert r == simulate(load_scenario(WALL, SHORT), "extra_damping")
@@ -134,13 +143,13 @@ def test_cli_npz_and_summary(tmp_path, capsys):
     row = summary["variants"]["extra_damping"]
     assert row["min_W_extra_J"] == float(r.observers["W_extra"].min())
     assert "min_W_extra_J" not in summary["variants"]["predictive"]
-    assert summary["config"]["methods"] == {"extra_damping": {"damping": 5.0}}
+    assert summary["config"]["methods"]["extra_damping"] == {"damping": 5.0}
     # --po names it, and refuses what is not registered
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     assert "extra_damping" in capsys.readouterr().out
     assert main([*args, "--po", "extra_dampin", "--out", str(out)]) == 2
-    assert "allowed for system haptic: none, old, sampled, predictive, extra_damping" in (
+    assert "allowed for system haptic: " + ", ".join([*SHIPPED, "extra_damping"]) in (
         capsys.readouterr().err
     )
 
@@ -160,11 +169,16 @@ def test_viewer_entities_and_styles(tmp_path):
     st = style.energy("W_extra")
     assert static.column("SeriesLines:names")[0][0].as_py() == "W_extra"
     assert _rgb(static.column("SeriesLines:colors")[0][0].as_py()) == st.rgb
-    assert st.rgb == style.OBSERVER_COLOURS[0] and st.description.startswith("energy the extra")
+    assert st.rgb == style.OBSERVER_COLOURS[7] and st.description.startswith("energy the extra")
     v = style.variant("extra_damping")
-    assert v.rgb == style.METHOD_COLOURS[0] and v.description == ExtraDamping.description
+    assert v.rgb == style.METHOD_COLOURS[5] and v.description == ExtraDamping.description
     taken = [x.rgb for x in (*style.VARIANTS.values(), *style.ENERGIES.values())]
     assert v.rgb not in taken and st.rgb not in taken
+    # every registered method and observer draws in a colour of its own
+    rgbs = [style.variant(n).rgb for n in methods.names()]
+    observers = [o for c in methods.methods().values() for o in c.observers]
+    rgbs += [style.energy(o).rgb for o in (*style.ENERGIES, *observers)]
+    assert len(set(rgbs)) == len(rgbs)
 
 
 def test_figure_legend(tmp_path, monkeypatch):
@@ -193,7 +207,7 @@ def test_sweep_row(tmp_path):
         "axes:\n  - key: environment.stiffness\n    values: [60000.0, 120000.0]\n"
     )
     sweep = load_sweep(path)
-    assert list(sweep.spec.variants) == [*SEED, "extra_damping"]  # the default: every one
+    assert list(sweep.spec.variants) == [*SHIPPED, "extra_damping"]  # the default: every one
     path.write_text(path.read_text() + "variants: [extra_damping]\n")
     results = run_sweep(load_sweep(path), tmp_path / "out", workers=1, progress=False)
     rows = sorted_rows(results)

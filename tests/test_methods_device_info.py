@@ -1,15 +1,13 @@
-"""DeviceInfo and the settings check shared by the methods (sampled/methods/device_info.py)."""
+"""DeviceInfo, what the methods know of the device (sampled/methods/device_info.py)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import ClassVar
 
 import pytest
 
 from hapticsim import load_scenario, scenario_card
-from hapticsim.sampled.methods.device_info import DeviceInfo, check_settings
+from hapticsim.sampled.methods.device_info import DeviceInfo
 
 from .conftest import MJCF_DEVICE, WALL
 
@@ -38,20 +36,3 @@ def test_from_the_model_card():
 def test_rejects_impossible_devices(kwargs, message):
     with pytest.raises(ValueError, match=message):
         DeviceInfo(**kwargs)
-
-
-@dataclass(frozen=True)
-class _Example:
-    gain: float = 1.0
-    cap: float | None = None
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {"gain": (0.5, 2.0), "cap": (1.0, 9.0)}
-
-
-def test_check_settings():
-    """Inclusive ranges; None passes where a key allows it; one line naming the key."""
-    check_settings(_Example(0.5, None))
-    check_settings(_Example(2.0, 9.0))
-    with pytest.raises(ValueError, match=r"^_Example.gain = 2.5: outside \[0.5, 2\]$"):
-        check_settings(_Example(2.5))
-    with pytest.raises(ValueError, match="cap"):
-        check_settings(_Example(1.0, 0.5))

@@ -16,7 +16,6 @@ from hapticsim.sampled.methods.device_info import DeviceInfo
 from hapticsim.sampled.methods.reference_energy import (
     ReferenceEnergyPO,
     ReferenceEnergySettings,
-    wall_stored_energy,
 )
 from hapticsim.sampled.passivity import PassivityController, PCSettings
 from hapticsim.vec import dot, sub
@@ -135,8 +134,12 @@ def test_batch_equals_scalar():
 
 
 def test_wall_stored_energy():
-    """The helper for the half-space wall: ½ K max(offset - n·x, 0)^2, floats and batches."""
-    stored = wall_stored_energy((0.0, 0.6, 0.8), 1e-3, 2e4)
+    """The wall's E_ref (its ``stored_energy``): ½ K max(offset - n·x, 0)^2, floats and
+    batches (n = (0, 0.6, 0.8), offset 1 mm, K = 20 kN/m: 10 mJ at the origin)."""
+    from hapticsim.sampled.environments.wall import Wall
+
+    wall = Wall((0.0, 0.6, 0.8), 1e-3, 2e4, 0.0, 1e-3)
+    stored = wall.stored_energy
     assert stored((0.0, 0.0, 0.0)) == pytest.approx(0.5 * 2e4 * 1e-6)
     assert stored((0.0, 0.6e-2, 0.8e-2)) == 0.0
     batch = stored(np.array([[0.0, 0.0], [0.0, 0.0], [0.0, -1e-3]]))

@@ -123,7 +123,7 @@ def test_forgets_only_dissipated_energy(seed, window, n):
 def test_pc_is_eq9_on_the_prediction():
     """While it acts, the uncapped PC dissipates exactly the predicted deficit: f_PC·Δx = -W_c."""
     xs, f2s = path(np.random.default_rng(3), 300)
-    h = drive(WindowedPO(WindowedSettings(10), T, math.inf, DEVICE), xs, f2s)
+    h = drive(WindowedPO(WindowedSettings(10, None), T, math.inf, DEVICE), xs, f2s)
     acting = [k for k in range(300) if h["W_window_pred"][k] < 0 and dot(h["dx"][k], h["dx"][k])]
     assert len(acting) > 20
     for k in acting:

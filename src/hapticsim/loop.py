@@ -38,7 +38,7 @@ from .sampled.computer import HapticComputer
 from .sampled.encoder import Encoder
 from .sampled.environments import make_environment
 from .sampled.flexible_control import CONTROLLERS, flexible_computer
-from .sampled.methods import DeviceAxes
+from .sampled.methods.device_info import DeviceInfo
 from .sampled.passivity import PassivityController, PCSettings
 from .scenario import Scenario, flatten, to_dict
 
@@ -108,17 +108,18 @@ def make_computer(
     )
 
     @functools.cache
-    def device() -> DeviceAxes:
-        return _device_axes(group, models)
+    def device() -> DeviceInfo:
+        return _device_info(group, models)
 
+    environment = make_environment(_batched_environment(group), first.sample_period)
     return HapticComputer(
         Encoder(first.encoder.resolution),
-        make_environment(_batched_environment(group), first.sample_period),
-        PassivityController(settings, first.method_settings(variant), device),
+        environment,
+        PassivityController(settings, first.method_settings(variant), device, environment),
     )
 
 
-def _device_axes(group: Sequence[Scenario], models: Sequence[Any] | None) -> DeviceAxes:
+def _device_info(group: Sequence[Scenario], models: Sequence[Any] | None) -> DeviceInfo:
     """The compiled device of each copy, per axis: floats for one run, (B,) arrays per
     component for a batch."""
     if models is None:
@@ -129,7 +130,7 @@ def _device_axes(group: Sequence[Scenario], models: Sequence[Any] | None) -> Dev
         per = np.array([[getattr(a, field) for a in card] for card in cards])  # (B, 3)
         return tuple(float(v) for v in per[0]) if len(cards) == 1 else tuple(per.T)
 
-    return DeviceAxes(axes("apparent_mass"), axes("damping"), axes("frictionloss"))
+    return DeviceInfo(axes("damping"), axes("apparent_mass"), axes("frictionloss"))
 
 
 def _faults(s: Scenario, copies: Sequence[Scenario] | None = None) -> FaultInjector | None:

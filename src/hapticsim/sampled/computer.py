@@ -61,5 +61,5 @@ class HapticComputer:
         self._x = x
         f2 = self.environment.force(x, dx)
         pc = self.passivity
-        f, f_pc = pc.step(dx, f2, held)
+        f, f_pc = pc.step(dx, f2, held, x)
         return (-f[0], -f[1], -f[2]), (x, f, f_pc, *pc.values())

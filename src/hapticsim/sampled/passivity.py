@@ -168,7 +168,9 @@ class Ledger:
     """The seed's three observers, booked in every run whatever the method, with the applied
     force: after a sample, ``W_sampled`` (eq. 8), ``W_old`` (2002, eq. 6) and ``W_pred``
     (eq. 7) hold sample k. Between :meth:`open` and :meth:`book` (while the method steps),
-    ``W`` is eq. (8)'s W(k) and ``W_old`` still W_old(k-1)."""
+    ``W`` is eq. (8)'s W(k), ``W_old`` still W_old(k-1), ``held`` the force f(k-1) actually
+    held on the port over ``[t_{k-1}, t_k)`` [N] (what a method that books its own energy must
+    book) and ``x`` the sampled position x(k) [m] (None where the caller gave none)."""
 
     NAMES: ClassVar[tuple[str, ...]] = ("W_sampled", "W_old", "W_pred")
 
@@ -177,17 +179,22 @@ class Ledger:
     W_pred: Any = 0.0
     W: Any = 0.0
     f: Vec = (0.0, 0.0, 0.0)
+    held: Vec = (0.0, 0.0, 0.0)
+    x: Vec | None = None
 
     def reset(self, like: Vec) -> None:
         """No stored energy (E(0) = 0) and no force; ``like``: any vector of the run's shape."""
         zero = scale(0.0, like)
         self.W_sampled = self.W_old = self.W_pred = self.W = dot(zero, zero)
-        self.f = zero
+        self.f = self.held = zero
 
-    def open(self, dx: Vec, held: Vec | None = None) -> None:
-        """Sample k begins: W(k) = W(k-1) + f(k-1)·Δx(k) (eq. 8), with ``held`` for f(k-1)
-        when the port held another force than this computer's last output (a late command)."""
-        self.W = sampled_energy(self.W_sampled, self.f if held is None else held, dx)
+    def open(self, dx: Vec, held: Vec | None = None, x: Vec | None = None) -> None:
+        """Sample k begins at position ``x`` (x(k)): W(k) = W(k-1) + f(k-1)·Δx(k) (eq. 8), with
+        ``held`` for f(k-1) when the port held another force than this computer's last output
+        (a late command)."""
+        self.held = self.f if held is None else held
+        self.x = x
+        self.W = sampled_energy(self.W_sampled, self.held, dx)
 
     def book(self, f: Vec, dx: Vec) -> None:
         """Sample k's applied force f(k) is known: book it in the three observers."""
@@ -205,7 +212,7 @@ class PassivityController:
     and the VE's force ``f2(k)``; it returns the force to apply ``f(k)`` (saturated) and the
     method's part of it. :attr:`observers` names what :meth:`values` gives after a step: the
     ledger's three, then the method's own. ``method_settings``: the method's settings (its
-    ``Settings`` defaults if None); ``device``: see
+    ``Settings`` defaults if None); ``device`` and ``environment``: see
     :class:`~hapticsim.sampled.methods.MethodContext`.
     """
 
@@ -214,13 +221,15 @@ class PassivityController:
         settings: PCSettings,
         method_settings: Any = None,
         device: Callable[[], Any] | None = None,
+        environment: Any = None,
     ):
         cls = method_class(settings.variant)
         if method_settings is None and cls.Settings is not None:
             method_settings = cls.Settings()
         self.settings = settings
         self.ledger = Ledger()
-        self.method = cls(MethodContext(settings, self.ledger, method_settings, device))
+        context = MethodContext(settings, self.ledger, method_settings, device, environment)
+        self.method = cls(context)
         own = tuple(cls.observers)
         self.observers: tuple[str, ...] = Ledger.NAMES + own
         self._own = operator.attrgetter(*own) if own else None
@@ -243,13 +252,16 @@ class PassivityController:
         self.ledger.reset(like)
         self.method.reset(like)
 
-    def step(self, dx: Vec, f2: Vec, held: Vec | None = None) -> tuple[tuple, tuple]:
+    def step(
+        self, dx: Vec, f2: Vec, held: Vec | None = None, x: Vec | None = None
+    ) -> tuple[tuple, tuple]:
         """One sample from ``Δx(k)`` [m] and ``f2(k)`` [N]: returns (applied force f(k), the
         method's force f_PC(k)), both [N]. ``held``: the force actually held on the port over
         ``[t_{k-1}, t_k)`` when it is not f(k-1) (a link that delivered a command late; eq. 4
-        holds for the force held), else None."""
+        holds for the force held), else None. ``x``: the sampled position x(k) [m], for the
+        methods that need it (the ledger's ``x``)."""
         led = self.ledger
-        led.open(dx, held)
+        led.open(dx, held, x)
         f, f_pc = self.method.step(dx, f2)
         led.book(f, dx)
         return f, f_pc

@@ -92,6 +92,8 @@ METHOD_COLOURS = (
     (0, 0, 128),
     (128, 128, 0),
     (205, 0, 205),
+    (0, 160, 60),
+    (160, 82, 45),
 )
 """Colours of the registered methods that have no entry in :data:`VARIANTS`, in order."""
 
@@ -102,6 +104,10 @@ OBSERVER_COLOURS = (
     (197, 176, 213),
     (196, 156, 148),
     (219, 219, 141),
+    (158, 218, 229),
+    (247, 182, 210),
+    (199, 199, 199),
+    (255, 187, 120),
 )
 """Colours of the methods' observers that have no entry in :data:`ENERGIES`, in order."""
 

@@ -9,7 +9,11 @@ A type is a section of settings (:func:`hapticsim.settings.section`) subclassing
 
 - ``build(cfg, T)``: the VE that runs, from the settings (or, for a batch, an object with the
   same attributes where a value differs between the copies as a (B,) array): ``reset(like)``
-  once a run (its state), then ``force(x, dx) -> f2`` once a sample;
+  once a run (its state), then ``force(x, dx) -> f2`` once a sample; and, for the methods that
+  need them (:mod:`hapticsim.sampled.methods`), ``force_at(x, dx)``, the force it would give
+  at another point in the same sample without advancing its state (a virtual coupling's proxy),
+  and ``stored_energy(x)`` [J], the energy an ideal continuous VE stores at x (reference energy
+  following); a type without them cannot run those methods (they say so);
 - ``surface()``: its contact geometry (a :class:`Surface`, or None): the analysis counts
   contacts and bounces against it (:func:`hapticsim.results.bounces`), the viewer draws it and
   the figures plot the height above it;

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ...settings import key, section
-from ...vec import Vec, scale
+from ...vec import Vec, dot, scale
 from . import EnvironmentSettings, register
 
 
@@ -22,6 +22,13 @@ class FreeSpace:
     def force(self, x: Vec, dx: Vec) -> tuple:
         """f2(k) = 0."""
         return scale(0.0, x)
+
+    force_at = force  # no state: the force at another point is the same function
+
+    def stored_energy(self, x: Vec) -> Any:
+        """0 J."""
+        zero = scale(0.0, x)
+        return dot(zero, zero)
 
 
 @register

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ...settings import F, Position, key, section
-from ...vec import Vec
+from ...vec import Vec, dot, sub
 from . import EnvironmentSettings, register
 
 
@@ -34,6 +34,13 @@ class Spring:
             k * (x[1] - a[1]) + b * dx[1],
             k * (x[2] - a[2]) + b * dx[2],
         )
+
+    force_at = force  # no state: the force at another point is the same function
+
+    def stored_energy(self, x: Vec) -> Any:
+        """½ K |x - anchor|² [J] (the damper stores none)."""
+        d = sub(x, self.anchor)
+        return 0.5 * self.stiffness * dot(d, d)
 
 
 @register

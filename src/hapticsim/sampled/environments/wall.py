@@ -39,6 +39,14 @@ class Wall:
         push = ops.where(depth > 0.0, ops.maximum(push, 0.0), 0.0)
         return scale(-push, n)
 
+    force_at = force  # no state: the force at another point is the same function
+
+    def stored_energy(self, x: Vec) -> Any:
+        """½ K max(δ, 0)² [J]: the spring's energy at x (the damper stores none)."""
+        depth = penetration(self.normal, self.offset, x)
+        depth = ops_for(depth).maximum(depth, 0.0)
+        return 0.5 * self.stiffness * depth * depth
+
 
 def penetration(normal: Vec, offset: Any, x: Vec) -> Any:
     """δ = offset - n·x [m]: depth inside the wall of unit normal n (negative outside)."""

@@ -19,6 +19,14 @@ declares:
 - :meth:`Method.step`: the output modification, ``(Δx(k), f2(k)) -> (f(k), f_PC(k))``: the force
   to apply (saturated at the motor limit) and the method's own part of it.
 
+What else a step may read: the ledger (below) holds the sampled position x(k) (``x``) and the
+force actually held on the port over the last sample (``held``: a link's device reports it, see
+:meth:`~hapticsim.sampled.passivity.Ledger.open`), which a method that books its own energy must
+book; :attr:`MethodContext.environment` is the VE (its force at another point, ``force_at``, and
+the energy it stores, ``stored_energy``); :meth:`MethodContext.device` the device's model card.
+A method whose algorithm is written as a stand-alone class, testable on hand-made sequences, is
+registered through :class:`EngineMethod`.
+
 The seed's three observers (``W_sampled``, ``W_old``, ``W_pred``) are not a method's: a shared
 :class:`~hapticsim.sampled.passivity.Ledger` books them in every run whatever the method (the
 sweeps' verdicts and the claims use them), and a method may read it
@@ -37,10 +45,11 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, is_dataclass
-from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from ...vec import Vec
 from ..registry import Registry
+from .device_info import DeviceInfo
 
 if TYPE_CHECKING:
     from ..passivity import Ledger, PCSettings
@@ -69,27 +78,22 @@ RESERVED = frozenset(
 )
 
 
-class DeviceAxes(NamedTuple):
-    """The device as compiled, per axis (a float triple each, or (B,) arrays per component
-    for a batch): apparent mass [kg], viscous damping [N·s/m], Coulomb friction [N]."""
-
-    mass: Vec
-    damping: Vec
-    frictionloss: Vec
-
-
 @dataclass(frozen=True)
 class MethodContext:
     """What a method is built with: ``pc`` the run's sample period, motor limit and the seed
     PC's caps (``passivity.max_damping/max_force``), ``ledger`` the seed's observers (updated
     around each step), ``settings`` its own settings (an instance of its ``Settings``, None if
-    it has none), ``device`` a function giving the compiled device (:class:`DeviceAxes`; None
-    where there is no device model, e.g. a controller tested alone)."""
+    it has none), ``device`` a function giving the compiled device (a
+    :class:`~.device_info.DeviceInfo` from the model card, per copy for a batch; None where
+    there is no device model, e.g. a controller tested alone), ``environment`` the VE the
+    method renders (``force(x, dx)``; ``force_at(x, dx)``, its force at another point in the
+    same sample, and ``stored_energy(x)`` [J], where its type declares them; None: not known)."""
 
     pc: PCSettings
     ledger: Ledger
     settings: Any = None
-    device: Callable[[], DeviceAxes] | None = None
+    device: Callable[[], DeviceInfo] | None = None
+    environment: Any = None
 
 
 class Method:
@@ -111,6 +115,69 @@ class Method:
         """One sample from ``Δx(k)`` [m] and the VE's force ``f2(k)`` [N]: (the force to apply
         f(k), saturated, and the method's part f_PC(k)), both [N]."""
         raise NotImplementedError
+
+
+class EngineMethod(Method):
+    """A method whose algorithm is a stand-alone class, its ``engine``: built as
+    ``engine(settings, T, force_limit, device, **self.engine_arguments())``, with
+    ``reset(like)``, ``step(x, dx, f2, force_at, held) -> (f, f_m)`` and ``observed() ->
+    {name: value}``, so that it is tested on hand-made sequences without a run. This class feeds
+    it from the run: x(k) and the force held over the last sample from the ledger, the VE's
+    ``force_at``; it publishes the engine's observers that the method declares (energies [J];
+    an engine may observe more, e.g. counts, which are not recorded). ``needs_device``: the
+    engine is given :meth:`MethodContext.device` (else None)."""
+
+    engine: ClassVar[type]
+    needs_device: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        missing = set(cls.observers) - set(cls.engine.observers)
+        if missing:
+            raise TypeError(f"{cls.__name__}: its engine observes no {', '.join(sorted(missing))}")
+
+    def __init__(self, context: MethodContext):
+        super().__init__(context)
+        pc = context.pc
+        device = None
+        if self.needs_device:
+            if context.device is None:
+                raise ValueError(f"{self.name}: needs the device's model card (none given)")
+            device = context.device()
+        self._engine = self.engine(
+            self.settings, pc.sample_period, pc.force_limit, device, **self.engine_arguments()
+        )
+        self._ledger = context.ledger
+        self._force_at = getattr(context.environment, "force_at", None)
+        self._published = tuple(self.observers)
+
+    def engine_arguments(self) -> dict[str, Any]:
+        """Keyword arguments of the engine beyond the common four (none by default)."""
+        return {}
+
+    def environment_function(self, name: str) -> Callable:
+        """The VE's function ``name`` (``stored_energy``, ``force_at``); ValueError in one line
+        if the VE has none."""
+        found = getattr(self.context.environment, name, None)
+        if found is None:
+            env = type(self.context.environment).__name__
+            raise ValueError(f"{self.name}: needs the environment's {name}(), which {env} lacks")
+        return found
+
+    def _publish(self) -> None:
+        seen = self._engine.observed()
+        for name in self._published:
+            setattr(self, name, seen[name])
+
+    def reset(self, like: Vec) -> None:
+        self._engine.reset(like)
+        self._publish()
+
+    def step(self, dx: Vec, f2: Vec) -> tuple[tuple, tuple]:
+        led = self._ledger
+        out = self._engine.step(led.x, dx, f2, self._force_at, led.held)
+        self._publish()
+        return out
 
 
 _REGISTRY = Registry(__name__, __path__, FIRST, "a method")

@@ -36,30 +36,36 @@ Deviations and choices, stated:
   reserve at impact grows with the approach. What the paper does about that is not known here.
 - The force is shortened along its own direction (s f2); saturation after it only shortens
   components, which keeps ``q`` and so the bound.
+- In a run b is the compiled model's (the model card, :attr:`MethodContext.device`), and E books
+  the force the port actually held (the ledger's: a link's held force where the device reports
+  one). Registered as ``energy_bounding`` (settings ``methods.energy_bounding.*``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
+from ...settings import F, key, section
 from ...vec import Vec, dot, ops_for, scale, sub
 from ..passivity import saturate
-from .device_info import DeviceInfo, Triple, check_settings
+from . import EngineMethod, register
+from .device_info import DeviceInfo, Triple
 
 
-@dataclass(frozen=True)
+@section
 class BoundingSettings:
-    """Settings of energy bounding and force bounding.
+    """Energy bounding or force bounding (methods.energy_bounding, methods.force_bounding)."""
 
-    Attributes:
-        damping_factor: the b the method credits, as a multiple of the model card's viscous
-            damping [-], 0.01-100; 1 is the card's value; above 1 voids the guarantee.
-    """
-
-    damping_factor: float = 1.0
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {"damping_factor": (0.01, 100.0)}
+    damping_factor: F = key(
+        1.0,
+        "-",
+        "the b the method credits, as a multiple of the model card's viscous damping; 1 is the "
+        "card's value; above 1 voids the guarantee",
+        ge=0.01,
+        le=100.0,
+    )
 
 
 def bounding_energy(E_prev: Any, f_prev: Vec, dx: Vec, b: Triple, T: float) -> Any:
@@ -91,9 +97,8 @@ class _Bounded:
         force_limit: float,
         device: DeviceInfo,
     ) -> None:
-        check_settings(settings)
         b = self._credited_damping(device)
-        if not min(b) > 0.0:
+        if not np.all(np.asarray(b) > 0.0):
             raise ValueError(f"{self.name}: needs viscous damping b > 0 on every axis, got {b}")
         self.settings = settings
         self.damping: Triple = tuple(settings.damping_factor * v for v in b)  # type: ignore[assignment]
@@ -112,10 +117,14 @@ class _Bounded:
         self.fraction: Any = self.E + 1.0
         self._f = zero
 
-    def step(self, x: Vec, dx: Vec, f2: Vec, force_at: Any) -> tuple[tuple, tuple]:
+    def step(
+        self, x: Vec, dx: Vec, f2: Vec, force_at: Any, held: Vec | None = None
+    ) -> tuple[tuple, tuple]:
         """One sample from ``Δx(k)`` [m] and ``f2(k)`` [N]; returns (applied force f(k), the
-        part the bound removed ``s f2 - f2``), both [N]."""
-        self.E = bounding_energy(self.E, self._f, dx, self.damping, self._T)
+        part the bound removed ``s f2 - f2``), both [N]. ``held``: the force the port held over
+        the last sample [N] (None: the last output)."""
+        f_prev = self._f if held is None else held
+        self.E = bounding_energy(self.E, f_prev, dx, self.damping, self._T)
         self.fraction = bound_scale(self.E, f2, self.damping, self._T)
         bounded = scale(self.fraction, f2)
         f = saturate(bounded, self._limit)
@@ -139,3 +148,16 @@ class EnergyBounding(_Bounded):
     def _credited_damping(device: DeviceInfo) -> Triple:
         b = device.min_damping
         return (b, b, b)
+
+
+@register
+class EnergyBoundingMethod(EngineMethod):
+    """Energy bounding as a registered method (:class:`EnergyBounding`), b from the model
+    card."""
+
+    name = "energy_bounding"
+    description = "energy bounding (Kim & Ryu 2010)"
+    Settings = BoundingSettings
+    observers: ClassVar = {"E_eba": "energy the bound may still release"}
+    engine = EnergyBounding
+    needs_device = True

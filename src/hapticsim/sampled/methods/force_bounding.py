@@ -21,13 +21,15 @@ loose: less conservative than one b for all axes (the least-damped one's), which
 bounding must use.
 
 Deviations: ``damping_factor`` scales the card's b (an estimate; above 1 voids the guarantee).
-E is neither capped nor reset (as in energy bounding).
+E is neither capped nor reset (as in energy bounding). Registered as ``force_bounding``
+(settings ``methods.force_bounding.*``), b from the model card.
 """
 
 from __future__ import annotations
 
 from typing import ClassVar
 
+from . import EngineMethod, register
 from .device_info import DeviceInfo, Triple
 from .energy_bounding import BoundingSettings, _Bounded
 
@@ -44,3 +46,15 @@ class ForceBounding(_Bounded):
     @staticmethod
     def _credited_damping(device: DeviceInfo) -> Triple:
         return device.damping
+
+
+@register
+class ForceBoundingMethod(EngineMethod):
+    """Force bounding as a registered method (:class:`ForceBounding`), b from the model card."""
+
+    name = "force_bounding"
+    description = "force bounding (Kim, Baek & Ryu 2015)"
+    Settings = BoundingSettings
+    observers: ClassVar = {"E_fba": "energy the bound may still release"}
+    engine = ForceBounding
+    needs_device = True

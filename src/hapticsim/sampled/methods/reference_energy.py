@@ -26,52 +26,43 @@ then pays it in a burst; this one pays each sample's ``(K/2)|Δx|^2`` in the nex
 path of constant Δx is the damper ``f_PC = (K/2) Δx``: Colgate's margin ``K T/2`` [N·s/m].
 
 E_ref needs the VE's stiffness and geometry: the method takes them as a callable
-``stored_energy(x) -> J`` (keyword ``stored_energy``), which the environment provides
-(:func:`wall_stored_energy` for the half-space wall). With ``stored_energy = 0`` the method is
-the seed's "sampled" PO/PC exactly (tested).
+``stored_energy(x) -> J`` (keyword ``stored_energy``), which the environment provides (its
+``stored_energy``: ½ K max(δ, 0)^2 for the wall, ½ K |x - a|^2 for the spring, 0 in free space).
+With ``stored_energy = 0`` the method is the seed's "sampled" PO/PC exactly (tested).
 
 Deviations: popc.m is one-dimensional; here the PC acts along Δx as eq. (9) does. The seed's
-damping cap is available (``max_damping``), a deviation while it binds.
+damping cap is available (``max_damping``, default 300 N·s/m as the seed PC's on the shipped
+scenario), a deviation while it binds. Registered as ``reference_energy`` (settings
+``methods.reference_energy.*``); in a run it books the force the port actually held.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from ...vec import Vec, add, dot, ops_for, scale
+from ...settings import F, key, section
+from ...vec import Vec, add, dot, scale
 from ..passivity import pc_force, saturate
-from .device_info import DeviceInfo, check_settings
+from . import EngineMethod, register
+from .device_info import DeviceInfo
 
 StoredEnergy = Callable[[Vec], Any]
 
 
-@dataclass(frozen=True)
+@section
 class ReferenceEnergySettings:
-    """Settings of the reference-energy-following PO/PC.
+    """The PO/PC with reference energy following (methods.reference_energy)."""
 
-    Attributes:
-        max_damping: cap on the PC's damping ``|f_PC| T/|Δx|`` [N·s/m], 1e-6 to 1e5, or None
-            for eq. (9) uncapped.
-    """
-
-    max_damping: float | None = None
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {"max_damping": (1e-6, 1e5)}
-
-
-def wall_stored_energy(normal: Vec, offset: Any, stiffness: Any) -> StoredEnergy:
-    """E_ref for the half-space wall ``{x : n·x < offset}`` of stiffness K [N/m]:
-    ``x -> ½ K max(offset - n·x, 0)^2`` [J] (n the unit outward normal, offset [m])."""
-
-    def stored(x: Vec) -> Any:
-        depth = offset - dot(normal, x)
-        depth = ops_for(depth).maximum(depth, 0.0)
-        return 0.5 * stiffness * depth * depth
-
-    return stored
+    max_damping: F | None = key(
+        300.0,
+        "N·s/m",
+        "cap on the PC's damping |f_PC| T/|Δx|, or null for eq. (9) uncapped; the default is "
+        "the seed PC's cap on the shipped scenario",
+        ge=1e-6,
+        le=1e5,
+    )
 
 
 class ReferenceEnergyPO:
@@ -85,11 +76,10 @@ class ReferenceEnergyPO:
         settings: ReferenceEnergySettings,
         sample_period: float,
         force_limit: float,
-        device: DeviceInfo,
+        device: DeviceInfo | None,
         *,
         stored_energy: StoredEnergy,
     ) -> None:
-        check_settings(settings)
         self.settings = settings
         self._limit = force_limit
         self._stored = stored_energy
@@ -106,10 +96,13 @@ class ReferenceEnergyPO:
         self.W_ref: Any = self._W
         self._f = zero
 
-    def step(self, x: Vec, dx: Vec, f2: Vec, force_at: Any) -> tuple[tuple, tuple]:
+    def step(
+        self, x: Vec, dx: Vec, f2: Vec, force_at: Any, held: Vec | None = None
+    ) -> tuple[tuple, tuple]:
         """One sample from ``x(k)`` [m], ``Δx(k)`` [m] and ``f2(k)`` [N]; returns (applied force
-        f(k), PC force f_PC(k)), both [N]."""
-        self._W = self._W + dot(self._f, dx)
+        f(k), PC force f_PC(k)), both [N]. ``held``: the force the port held over the last
+        sample [N] (None: the last output)."""
+        self._W = self._W + dot(self._f if held is None else held, dx)
         self.E_ref = self._stored(x)
         self.W_ref = self._W - self.E_ref
         f_pc = pc_force(self.W_ref, dx, self._max_gain)
@@ -121,3 +114,21 @@ class ReferenceEnergyPO:
         """After a step: ``W_ref = W(k) - E_ref(k)``, the observer the PC keeps >= 0 [J], and
         ``E_ref(k)`` [J]."""
         return {"W_ref": self.W_ref, "E_ref": self.E_ref}
+
+
+@register
+class ReferenceEnergy(EngineMethod):
+    """Reference energy following as a registered method (:class:`ReferenceEnergyPO`): E_ref
+    is the environment's ``stored_energy``."""
+
+    name = "reference_energy"
+    description = "PO/PC following the reference energy (Ryu et al. 2005)"
+    Settings = ReferenceEnergySettings
+    observers: ClassVar = {
+        "W_ref": "W - E_ref, kept >= 0 by its PC",
+        "E_ref": "energy the ideal VE stores",
+    }
+    engine = ReferenceEnergyPO
+
+    def engine_arguments(self) -> dict[str, Any]:
+        return {"stored_energy": self.environment_function("stored_energy")}

@@ -52,19 +52,22 @@ Choices and deviations, stated: one isotropic coupling for the three axes, desig
 least-damped axis (``DeviceInfo.min_damping``); ``K_c`` is a fraction of the stiffest absolutely
 stable value for the chosen ``B_c`` (at the fraction 1 the loop on a rigid VE is only marginally
 stable at the Nyquist frequency). The proxy starts at the device's first sampled position.
+Registered as ``virtual_coupling`` (settings ``methods.virtual_coupling.*``), designed on the
+model card's damping (per copy in a batch); the VE must declare ``force_at``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ...settings import F, key, section
 from ...vec import Vec, add, dot, ops_for, scale, sub
 from ..passivity import saturate
-from .device_info import DeviceInfo, check_settings
+from . import EngineMethod, register
+from .device_info import DeviceInfo
 
 ForceAt = Callable[[Vec, Vec], Vec]
 
@@ -123,24 +126,26 @@ def stiffest_coupling(B_c: float, b: float, T: float, rel_tol: float = 1e-9) -> 
     return lo
 
 
-@dataclass(frozen=True)
+@section
 class VirtualCouplingSettings:
-    """Settings of the virtual coupling.
+    """The virtual coupling (methods.virtual_coupling): a spring-damper to a VE proxy."""
 
-    Attributes:
-        damping: the coupling's damper B_c [N·s/m], 0-1000; must be below the device's least
-            axis damping b, else no stiffness is absolutely stable.
-        stiffness_fraction: K_c as a fraction of the stiffest absolutely stable coupling for
-            that B_c [-], 0.01-1 (1 is marginal on a rigid VE, at the Nyquist frequency).
-    """
-
-    damping: float = 0.0
-    stiffness_fraction: float = 0.9
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "damping": (0.0, 1000.0),
-        "stiffness_fraction": (0.01, 1.0),
-    }
+    damping: F = key(
+        0.0,
+        "N·s/m",
+        "the coupling's damper B_c; must be below the device's least axis damping b, else no "
+        "stiffness is absolutely stable",
+        ge=0.0,
+        le=1000.0,
+    )
+    stiffness_fraction: F = key(
+        0.9,
+        "-",
+        "K_c as a fraction of the stiffest absolutely stable coupling for that B_c (1 is "
+        "marginal on a rigid VE, at the Nyquist frequency)",
+        ge=0.01,
+        le=1.0,
+    )
 
 
 class VirtualCoupling:
@@ -156,14 +161,17 @@ class VirtualCoupling:
         force_limit: float,
         device: DeviceInfo,
     ) -> None:
-        check_settings(settings)
         self.settings = settings
         self._T = sample_period
         self._limit = force_limit
         self.damping = settings.damping
-        self.stiffness = settings.stiffness_fraction * stiffest_coupling(
-            settings.damping, device.min_damping, sample_period
-        )
+        b = device.min_damping
+        if isinstance(b, np.ndarray):  # a batch: each copy's device (most share one)
+            ceilings = {v: stiffest_coupling(settings.damping, v, sample_period) for v in set(b)}
+            ceiling: Any = np.array([ceilings[v] for v in b])
+        else:
+            ceiling = stiffest_coupling(settings.damping, b, sample_period)
+        self.stiffness = settings.stiffness_fraction * ceiling
         self.reset((0.0, 0.0, 0.0))
 
     def reset(self, like: Vec) -> None:
@@ -186,8 +194,11 @@ class VirtualCoupling:
         rate = scale(self.damping / self._T, sub(stretch, self._stretch))
         return add(scale(self.stiffness, stretch), rate)
 
-    def step(self, x: Vec, dx: Vec, f2: Vec, force_at: ForceAt) -> tuple[tuple, tuple]:
-        """One sample: solve for the proxy, return (applied force f(k), ``f(k) - f2(k)``), [N]."""
+    def step(
+        self, x: Vec, dx: Vec, f2: Vec, force_at: ForceAt, held: Vec | None = None
+    ) -> tuple[tuple, tuple]:
+        """One sample: solve for the proxy, return (applied force f(k), ``f(k) - f2(k)``), [N].
+        ``held`` is not used (the coupling books no port energy)."""
         if not self._started:
             self._p = sub(x, dx)
             self._started = True
@@ -268,3 +279,19 @@ def _solve3(M: list, g: Vec, ops: Any) -> tuple:
     regular = det != 0.0
     inv = ops.where(regular, 1.0 / ops.where(regular, det, 1.0), 0.0)
     return tuple(inv * dot(adj[r], g) for r in range(3))
+
+
+@register
+class VirtualCouplingMethod(EngineMethod):
+    """The virtual coupling as a registered method (:class:`VirtualCoupling`)."""
+
+    name = "virtual_coupling"
+    description = "virtual coupling (Colgate et al. 1995)"
+    Settings = VirtualCouplingSettings
+    observers: ClassVar = {"E_coupling": "energy in the coupling spring"}
+    engine = VirtualCoupling
+    needs_device = True
+
+    def engine_arguments(self) -> dict[str, Any]:
+        self.environment_function("force_at")  # refuse a VE without it before the run
+        return {}

@@ -40,46 +40,53 @@ Deviations from sai2-primitives, all stated:
   the seed's predictive PO/PC, along Δx, with no floor (Δx = 0: no force, the deficit waits).
 - It corrects its observer in the same cycle by the PC's predicted dissipation ``dt v·f_PC``;
   here the PC's actual dissipation is booked exactly one sample later, in ``e(k+1)``.
-- Its damping cap is 0.9 x the device's maximum damping; here the ``max_damping`` setting.
+- Its damping cap is 0.9 x the device's maximum damping; here the ``max_damping`` setting
+  (default 300 N·s/m, the seed PC's cap on the shipped scenario, so that a comparison with the
+  seed's predictive PO/PC differs in the window only).
 - It resets the observer when the haptic control mode changes; here only at :meth:`reset`.
 
 The held increments live in a ring buffer that grows while forgetting is blocked (the PC
 acting, or the observer not above the oldest increment), as sai2's queue does. One
 implementation for a single run (floats) and a batch ((3, B) arrays, see ``hapticsim.vec``).
+Registered as ``windowed`` (settings ``methods.windowed.*``); in a run it books the force the
+port actually held (the ledger's, a link's held force where the device reports one).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ...settings import F, Int, key, section
 from ...vec import Vec, add, dot, scale
 from ..passivity import pc_force, saturate
-from .device_info import DeviceInfo, check_settings
+from . import EngineMethod, register
+from .device_info import DeviceInfo
 
 
-@dataclass(frozen=True)
+@section
 class WindowedSettings:
-    """Settings of the windowed PO/PC.
+    """The windowed PO/PC (methods.windowed): sai2-primitives' one-sided window."""
 
-    Attributes:
-        window: N, how many of the latest energy increments are never forgotten [samples],
-            1-100000 (sai2-primitives: 30 at its 1 kHz loop, 250 in its force-control PO).
-        max_damping: cap on the PC's damping ``|f_PC| T/|Δx|`` [N·s/m], 1e-6 to 1e5, or None
-            for eq. (9) uncapped (a cap is a deviation: while it binds the PC dissipates less
-            than the deficit).
-    """
-
-    window: int = 30
-    max_damping: float | None = None
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "window": (1, 100_000),
-        "max_damping": (1e-6, 1e5),
-    }
+    window: Int = key(
+        30,
+        "samples",
+        "N, how many of the latest energy increments are never forgotten (sai2-primitives: 30 "
+        "at its 1 kHz loop, 250 in its force-control PO)",
+        ge=1,
+        le=100_000,
+    )
+    max_damping: F | None = key(
+        300.0,
+        "N·s/m",
+        "cap on the PC's damping |f_PC| T/|Δx|, or null for eq. (9) uncapped (a cap is a "
+        "deviation: while it binds the PC dissipates less than the deficit); the default is the "
+        "seed PC's cap on the shipped scenario",
+        ge=1e-6,
+        le=1e5,
+    )
 
 
 class WindowedPO:
@@ -93,9 +100,8 @@ class WindowedPO:
         settings: WindowedSettings,
         sample_period: float,
         force_limit: float,
-        device: DeviceInfo,
+        device: DeviceInfo | None,
     ) -> None:
-        check_settings(settings)
         self.settings = settings
         self._limit = force_limit
         self._max_gain = (
@@ -116,10 +122,13 @@ class WindowedPO:
         self._n = 0  # increments pushed so far; increment i sits at row i % capacity
         self._head = np.zeros(batch, dtype=np.int64)  # oldest held increment, per run
 
-    def step(self, x: Vec, dx: Vec, f2: Vec, force_at: Any) -> tuple[tuple, tuple]:
+    def step(
+        self, x: Vec, dx: Vec, f2: Vec, force_at: Any, held: Vec | None = None
+    ) -> tuple[tuple, tuple]:
         """One sample from ``Δx(k)`` [m] and the VE's force ``f2(k)`` [N]; returns (applied
-        force f(k), PC force f_PC(k)), both [N]. ``x`` and ``force_at`` are not used."""
-        inc = dot(self._f, dx)
+        force f(k), PC force f_PC(k)), both [N]. ``held``: the force the port held over the
+        last sample [N] (None: the last output). ``x`` and ``force_at`` are not used."""
+        inc = dot(self._f if held is None else held, dx)
         W = self.W + inc
         self._push(inc)
         W_c = W + dot(f2, dx)
@@ -169,3 +178,17 @@ class WindowedPO:
             w = np.where(drop & (oldest > 0.0), w - oldest, w)
             self._head += drop
         return float(w[0]) if self._scalar else w
+
+
+@register
+class Windowed(EngineMethod):
+    """The windowed PO/PC as a registered method (:class:`WindowedPO`)."""
+
+    name = "windowed"
+    description = "windowed PO/PC (sai2-primitives)"
+    Settings = WindowedSettings
+    observers: ClassVar = {
+        "W_window": "windowed PO, after forgetting",
+        "W_window_pred": "windowed PO + one-step prediction",
+    }
+    engine = WindowedPO
