@@ -100,7 +100,7 @@ def test_uses_the_least_damped_axis_and_rejects_no_damping():
     assert make(2.0, DeviceInfo((9.0, 3.0, 5.0), (1.0, 1.0, 1.0))).damping == (6.0, 6.0, 6.0)
     with pytest.raises(ValueError, match="b > 0"):
         make(info=DeviceInfo((9.0, 0.0, 5.0), (1.0, 1.0, 1.0)))
-    with pytest.raises(ValueError, match="greater than or equal to 0.01"):
+    with pytest.raises(ValueError, match=r"greater than or equal to 0\.01"):
         make(0.0)
 
 
