@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test reproduce readme physics-table screenshot lint format bench clean link-traces link-readme
+.PHONY: install demo test reproduce readme physics-table screenshot lint format bench bench-methods clean link-traces link-readme
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +51,15 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
+
+# The methods' robust Z-width benchmark (~10 min on 2 cores): its per-condition results and
+# figure are shipped in docs/, the README's blocks are made from them.
+bench-methods: $(STAMP)
+	$(BIN)/hapticsim bench-methods --out out/bench_methods
+	mkdir -p docs/bench
+	cp out/bench_methods/conditions.csv docs/bench/conditions.csv
+	cp out/bench_methods/boundaries.png docs/figures/bench_boundaries.png
+	$(BIN)/python -m hapticsim.studies.readme --bench-only
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py --write

@@ -239,3 +239,19 @@ def test_the_registry_refuses_bad_declarations():
 
 def test_reserved_names_cover_the_results():
     assert {*ARRAYS, *LEDGER, "scenario", "variant", "diverged", "provenance"} <= RESERVED
+
+
+@pytest.mark.parametrize("name", SHIPPED[len(SEED) :])
+def test_shipped_methods_run_in_the_loop(name):
+    """Each registered method beyond the seed in the project's loop on the shipped wall: its
+    observers recorded by name, the applied force within the motors' limit, a batch equal to
+    its single runs bit for bit, and a second run identical (determinism)."""
+    s = load_scenario(WALL, ["duration=0.3"])
+    r = simulate(s, name)
+    cls = methods.method_class(name)
+    assert list(r.observers) == [*LEDGER, *cls.observers]
+    assert np.all(np.isfinite(r.f_ve)) and np.abs(r.f_ve).max() <= s.device.force_limit
+    assert r == simulate(s, name)
+    copies = [with_changes(s, **{"environment.stiffness": k}) for k in (3e4, 1.2e5)]
+    for copy, rb in zip(copies, simulate_batch(copies, name, nthread=1), strict=True):
+        assert rb == simulate(copy, name)

@@ -345,16 +345,16 @@ def test_a_crash_before_the_rename_leaves_the_file_intact(tiny_run, tmp_path, mo
     assert (out / "results.csv").read_bytes() == before
 
 
-ROW = b"none,0,10000.0,0.0,stable,True,True,False,-1,-1,-1,1,0,"  # point 0, well formed
+ROW = b"none,0,10000.0,0.0,stable,True,True,False,-1,-1,-1,1,0,,,,0"  # point 0, well formed
 
 
 @pytest.mark.parametrize(
     ("line", "problem"),
     [
-        (b"garbage\n", "expected 14 columns, got 1"),
+        (b"garbage\n", "expected 17 columns, got 1"),
         (ROW.replace(b",0,", b",x,", 1) + b"\n", "point: 'x' is not a point index (0 to 3)"),
         (ROW.replace(b",0,", b",7,", 1) + b"\n", "point: '7'"),
-        (ROW + b",extra\n", "expected 14 columns, got 15"),
+        (ROW + b",extra\n", "expected 17 columns, got 18"),
         (ROW.replace(b"none", b"old") + b"\n", "variant: 'old'"),
         (ROW.replace(b"10000.0", b"99.0") + b"\n", "environment.stiffness: '99.0'"),
         (ROW.replace(b"True", b"yes", 1) + b"\n", "passive: 'yes'"),
@@ -460,3 +460,45 @@ def test_noisy_points_are_the_same_in_any_batch(tmp_path):
     assert tables[0] == tables[1] == tables[2]
     sweep = load_sweep(_tiny(tmp_path, set=noisy))
     assert len({sweep.scenario(p).faults.seed for p in sweep.points}) == 4
+
+
+def test_keys_that_move_together(tmp_path, capsys):
+    """An axis of several keys (a population): each grid value is a row, one value per key;
+    the keys are columns; a point's scenario has all of them; a row of the wrong length is
+    one line naming the axis and the row."""
+    axes = (
+        "[{key: environment.stiffness, values: [1.0e4, 1.0e5]},"
+        " {key: [hand.mass, hand.grasp_stiffness], values: [[0.1, 300.0], [0.4, 900.0]]}]"
+    )
+    sweep = load_sweep(_tiny(tmp_path, axes=axes))
+    assert sweep.keys == ["environment.stiffness", "hand.mass", "hand.grasp_stiffness"]
+    assert [p.values for p in sweep.points][1] == {
+        "environment.stiffness": 1e4,
+        "hand.mass": 0.4,
+        "hand.grasp_stiffness": 900.0,
+    }
+    s = sweep.scenario(sweep.points[1])
+    assert (s.hand.mass, s.hand.grasp_stiffness) == (0.4, 900.0)
+    bad = axes.replace("[0.4, 900.0]", "[0.4]")
+    assert _sweep_cli(_tiny(tmp_path, "bad.yaml", axes=bad), tmp_path / "o") == 2
+    err = _one_error_line(capsys)
+    assert "axes.1.values.1: expected a row of 2 values, one per key" in err
+    dup = axes.replace("hand.mass", "environment.stiffness")
+    assert _sweep_cli(_tiny(tmp_path, "dup.yaml", axes=dup), tmp_path / "o") == 2
+    assert "'environment.stiffness' is already axis 0" in _one_error_line(capsys)
+
+
+def test_the_decaying_rule_lets_a_bouncing_handle_be_stable():
+    """``stability: decaying`` drops the wall's still-separating test and nothing else: a
+    run whose bounces shrink but do not end is stable under it, oscillating under the default."""
+    from hapticsim.studies.sweep import stability as verdict
+
+    # a light grip (the benchmark's first hand) meeting a soft wall at 0.5 m/s, 0.6 s
+    changes = {"duration": 0.6, "hand.grasp_stiffness": 326.0, "hand.grasp_damping": 0.168,
+               "hand.mass": 0.118, "hand.arm_stiffness": 197.0, "hand.arm_damping": 23.8,
+               "hand.press.force": 2.0, "hand.press.speed": 0.5, "environment.stiffness": 1e4,
+               "analysis.window": None}  # fmt: skip
+    s = load_scenario(SCENARIOS / "excalibur_wall_120k.yaml", list(changes.items()))
+    r = simulate_batch([s], "none", 1)[0]
+    assert verdict(r, s) == "oscillating"
+    assert verdict(r, s, "decaying") == "stable"

@@ -430,6 +430,26 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_methods(a: argparse.Namespace) -> int:
+    from .studies.bench_methods import FULL, QUICK, run_bench
+
+    if a.workers < 0:
+        raise UsageError(f"--workers: must be >= 0 (0: all cores), got {a.workers}")
+    spec = QUICK if a.quick else FULL
+    out = Path(a.out or ("out/bench_methods_quick" if a.quick else "out/bench_methods"))
+    _writable_dir(out)
+    with _mujoco_warnings():
+        info = run_bench(spec, out, a.workers, a.dask, not a.quiet, a.force, not a.no_rrd)
+    if a.quiet:
+        return 0
+    print((out / "methods.md").read_text(), end="")
+    groups = " > ".join(" = ".join(g) for g in info["ranking"])
+    print(f"ranking (worst-case Z-width at B = 0): {groups}")
+    files = ", ".join(sorted(p.name for p in out.iterdir() if p.is_file()))
+    print(f"wrote {out}/ ({files}) in {info['seconds']:.1f} s")
+    return 0
+
+
 def _cmd_model(a: argparse.Namespace) -> int:
     from .continuous.model import scenario_card
 
@@ -592,6 +612,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     quiet_arg(sw)
     sw.set_defaults(func=_cmd_sweep)
+
+    bm = sub.add_parser(
+        "bench-methods",
+        help="rank every method by its worst-case Z-width over a population of hands",
+    )
+    bm.add_argument(
+        "--quick",
+        action="store_true",
+        help="two hands, the fast approach and the 10 um encoder, B = 0 (a subset of the full run)",
+    )
+    bm.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: out/bench_methods, or out/bench_methods_quick)",
+    )
+    bm.add_argument("--workers", type=int, default=0, help="threads (default 0: all cores)")
+    bm.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="send the batches to a dask.distributed scheduler (optional extra)",
+    )
+    bm.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another benchmark in the output folder (default: refuse)",
+    )
+    bm.add_argument("--no-rrd", action="store_true", help="skip the side-by-side recording")
+    quiet_arg(bm)
+    bm.set_defaults(func=_cmd_bench_methods)
 
     keys = sub.add_parser("keys", help="every scenario key: units, type, default, allowed range")
     keys.add_argument(

@@ -496,6 +496,13 @@ def reproduction_blocks(rep: Any) -> dict[str, str]:
     return {name: fn(rep) for name, fn in REPRODUCTION_BLOCKS.items()}
 
 
+def bench_blocks() -> dict[str, str]:
+    """The methods' benchmark blocks, from the shipped full results (docs/bench/)."""
+    from .bench_methods import claims_block, readme_block
+
+    return {"bench-methods": readme_block(), "method-claims": claims_block()}
+
+
 def all_blocks() -> dict[str, str]:
     """Every block this module writes (runs the reproduction once, into a temporary folder)."""
     import tempfile
@@ -513,6 +520,7 @@ def all_blocks() -> dict[str, str]:
         "flexible-claims": claims_block(flex_claims),
         "flexible-modes": flexible_modes_block(*flexible_modes()),
         "faults": faults_block(),
+        **bench_blocks(),
     }
 
 
@@ -526,9 +534,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="DIR",
         help="also write the zwidth block from a finished Z-width sweep folder",
     )
+    ap.add_argument(
+        "--bench-only",
+        action="store_true",
+        help="only the methods' benchmark blocks (from docs/bench/conditions.csv)",
+    )
     a = ap.parse_args(argv)
     stale = []
-    blocks = all_blocks()
+    blocks = bench_blocks() if a.bench_only else all_blocks()
     if a.sweep is not None:
         blocks["zwidth"] = zwidth_block(a.sweep)
     for name, body in blocks.items():

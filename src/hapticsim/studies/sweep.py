@@ -17,6 +17,10 @@ Three verdicts per point, each with its own theory to compare with:
      quarter: a limit cycle, or a decay too slow to end inside the run, is not stable;
    - ``stable``: neither: the motion has decayed and any contact has become continuous.
 
+   With ``stability: decaying`` in the sweep file the wall test is dropped: a handle that still
+   bounces, each bounce lower, is ``stable`` (the benchmark's rule, whose fast light-grip
+   approaches bounce for longer than a run lasts however passive the wall).
+
    Theory: the exact ZOH eigenvalues of the device axis (with the hand, its set-point fixed)
    under the VE linearised as a bilateral spring-damper K + B(1 - z^-1)/T
    (:func:`~hapticsim.studies.stability.theory_boundary`); friction and quantization are outside it.
@@ -30,6 +34,12 @@ Three verdicts per point, each with its own theory to compare with:
    credited. Theory: Colgate & Schenkel's line.
 
 The tolerance ``tol`` [J] is stated in the sweep file; the raw minima are kept to re-threshold.
+
+What a method costs the user, in the same row: ``peak_penetration_m`` (the deepest sample
+inside the contact surface), ``steady_penetration_m`` (the mean depth over the last quarter, for
+a stable run still in contact throughout it; the perceived stiffness is the push over it),
+``pc_variation_N`` (the method's force's total variation ``sum_k |f_PC(k) - f_PC(k-1)|``, its
+chattering) and ``settling_time_s``.
 
 Results: ``DIR/results.csv`` (one row a point and variant, the axes as columns), appended and
 fsynced after every finished batch so that an interrupted sweep keeps its points and a rerun
@@ -64,7 +74,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import mujoco
 import numpy as np
@@ -115,9 +125,11 @@ SEEDING = "faults.seed = SeedSequence([base faults.seed, sha256(point values)]),
 class Axis:
     """One grid axis: a dotted scenario key and its values, given as exactly one of
     ``values`` (a list), ``linspace: [start, stop, n]`` or ``logspace: [start, stop, n]``
-    (geometric, the values themselves, not exponents)."""
+    (geometric, the values themselves, not exponents). ``key`` may be a list of keys that move
+    together (a population, e.g. a hand's five parameters): then ``values`` is a list of rows,
+    one value per key."""
 
-    key: StrictStr
+    key: StrictStr | tuple[StrictStr, ...]
     values: tuple[Any, ...] | None = None
     linspace: tuple[F, F, Annotated[int, Strict(), Field(ge=1, le=10_000)]] | None = None
     logspace: tuple[F, F, Annotated[int, Strict(), Field(ge=1, le=10_000)]] | None = None
@@ -131,13 +143,29 @@ class Axis:
         a, b, n = self.logspace  # type: ignore[misc]
         return [float(v) for v in np.geomspace(a, b, n)]
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys this axis sets (one, or those that move together)."""
+        return (self.key,) if isinstance(self.key, str) else tuple(self.key)
+
+    def assign(self, value: Any) -> dict[str, Any]:
+        """The keys' values at one grid value of this axis."""
+        return (
+            {self.key: value}
+            if isinstance(self.key, str)
+            else dict(zip(self.key, value, strict=True))
+        )
+
 
 @pdataclass(frozen=True, config=_CONFIG)
 class SweepSpec:
     """A sweep file. ``base``: a scenario file (relative to the sweep file) or a shipped
     scenario's name; ``set``: overrides applied to every point; ``axes``: the grid (the first
     two are the maps' axes); ``tolerance``: the passivity tolerance [J]; ``duration``: the run
-    length of every point [s] (overrides the base's); ``batch_size``: copies per batch."""
+    length of every point [s] (overrides the base's); ``batch_size``: copies per batch;
+    ``stability``: the rule of the ``stable`` verdict, ``settled`` (the motion decays and any
+    wall contact has become continuous) or ``decaying`` (the motion decays: a handle still
+    bouncing, each bounce lower, is stable; a sustained or growing oscillation is not)."""
 
     name: Annotated[str, Strict(), Field(pattern=r"^[A-Za-z0-9_.-]+$")]
     base: StrictStr
@@ -147,6 +175,7 @@ class SweepSpec:
     tolerance: Annotated[float, Strict(), Field(gt=0)] = 1e-6
     duration: Annotated[float, Strict(), Field(gt=0, le=600)] = 2.0
     batch_size: Annotated[int, Strict(), Field(ge=1, le=4096)] = 96
+    stability: Literal["settled", "decaying"] = "settled"
     source: str = Field(default="<sweep>", exclude=True, repr=False)
 
 
@@ -173,11 +202,13 @@ class Sweep:
         self.base = self._base() if base is None else base
         grids = [ax.grid() for ax in spec.axes]
         _check_size(spec, self.base, [len(g) for g in grids])
-        self.points = [
-            Point(i, dict(zip([ax.key for ax in spec.axes], combo, strict=True)))
-            for i, combo in enumerate(itertools.product(*grids))
-        ]
-        self.keys = [ax.key for ax in spec.axes]
+        self.points = []
+        for i, combo in enumerate(itertools.product(*grids)):
+            values: dict[str, Any] = {}
+            for ax, v in zip(spec.axes, combo, strict=True):
+                values.update(ax.assign(v))
+            self.points.append(Point(i, values))
+        self.keys = [k for ax in spec.axes for k in ax.keys]
         if self.points:
             self.scenario(self.points[0])  # every axis key must reach the scenario
 
@@ -229,9 +260,11 @@ def _samples(spec: SweepSpec, base: Scenario) -> int:
     """The most samples a run of the sweep can have (an axis may raise the rate)."""
     rates, durations = [base.sample_rate], [base.duration]
     for ax in spec.axes:
-        if ax.key in ("sample_rate", "duration"):
-            nums = [v for v in ax.grid() if isinstance(v, int | float) and not isinstance(v, bool)]
-            (rates if ax.key == "sample_rate" else durations).extend(nums)
+        for key in ax.keys:
+            if key in ("sample_rate", "duration"):
+                grid = [ax.assign(v)[key] for v in ax.grid()]
+                nums = [v for v in grid if isinstance(v, int | float) and not isinstance(v, bool)]
+                (rates if key == "sample_rate" else durations).extend(nums)
     return math.floor(max(durations) * max(rates) + 1e-9) + 1
 
 
@@ -287,13 +320,27 @@ def load_sweep(path: str | Path, overrides: Iterable[str | tuple[str, Any]] = ()
     for i, ax in enumerate(spec.axes):
         if sum(x is not None for x in (ax.values, ax.linspace, ax.logspace)) != 1:
             raise ScenarioError(f"{p}: axes.{i}: give exactly one of values, linspace, logspace")
-        if ax.key in first:
-            raise ScenarioError(
-                f"{p}: axes.{i}.key: {ax.key!r} is already axis {first[ax.key]} (one axis a key)"
-            )
-        first[ax.key] = i
+        if not ax.keys:
+            raise ScenarioError(f"{p}: axes.{i}.key: empty (give a key or a list of keys)")
+        for key in ax.keys:
+            if key in first:
+                raise ScenarioError(
+                    f"{p}: axes.{i}.key: {key!r} is already axis {first[key]} (one axis a key)"
+                )
+            first[key] = i
         if ax.values is not None and not ax.values:
             raise ScenarioError(f"{p}: axes.{i}.values: empty (give at least one value)")
+        if not isinstance(ax.key, str):
+            if ax.values is None:
+                raise ScenarioError(
+                    f"{p}: axes.{i}: keys that move together need values (rows), not a space"
+                )
+            for j, row in enumerate(ax.values):
+                if not isinstance(row, list | tuple) or len(row) != len(ax.keys):
+                    raise ScenarioError(
+                        f"{p}: axes.{i}.values.{j}: expected a row of {len(ax.keys)} values, "
+                        f"one per key (got {_short(repr(row))})"
+                    )
         for name in ("linspace", "logspace"):
             spaced = getattr(ax, name)
             if spaced is not None and not all(math.isfinite(v) for v in spaced[:2]):
@@ -336,8 +383,9 @@ def device_damping(s: Scenario) -> np.ndarray:
     return np.array([a.damping for a in card.device])
 
 
-def stability(r: RunResult, s: Scenario) -> str:
-    """``stable``, ``oscillating`` or ``diverged`` (the rules in the module docstring)."""
+def stability(r: RunResult, s: Scenario, rule: str = "settled") -> str:
+    """``stable``, ``oscillating`` or ``diverged`` (the rules in the module docstring; ``rule``
+    ``decaying`` drops the wall's "still separating in the last quarter" test)."""
     if r.diverged is not None:
         return "diverged"
     x = r.x_true
@@ -347,16 +395,18 @@ def stability(r: RunResult, s: Scenario) -> str:
     early, late = exc[q : 2 * q].max(), exc[3 * q :].max()
     decays = late < DECAY_RATIO * early or late < REST_EXCURSION
     depth = penetration(s, r.t, x)
-    if decays and depth is not None:
+    if decays and depth is not None and rule == "settled":
         episodes = contacts(depth, s.analysis.separation)
         decays = not any(c.separated and c.end >= 3 * q for c in episodes)
     return "stable" if decays else "oscillating"
 
 
-def classify(r: RunResult, s: Scenario, tolerance: float, b_device: np.ndarray) -> dict[str, Any]:
+def classify(
+    r: RunResult, s: Scenario, tolerance: float, b_device: np.ndarray, rule: str = "settled"
+) -> dict[str, Any]:
     """The row of one run (see the module docstring for the rules)."""
     K = s.num_samples
-    row: dict[str, Any] = {"diverged": r.diverged is not None, "stability": stability(r, s)}
+    row: dict[str, Any] = {"diverged": r.diverged is not None, "stability": stability(r, s, rule)}
     x = r.x_true
     if r.diverged is None:
         q = K // 4
@@ -372,11 +422,16 @@ def classify(r: RunResult, s: Scenario, tolerance: float, b_device: np.ndarray) 
     row["min_E_true_plus_damping_J"] = float((r.E_true + dissipated).min())
     row.update(passivity_verdicts(row, tolerance))
     row["peak_force_N"] = float(np.linalg.norm(r.f_ve, axis=1).max())
+    df_pc = np.diff(r.f_pc, axis=0, prepend=np.zeros((1, 3)))
+    row["pc_variation_N"] = float(np.linalg.norm(df_pc, axis=1).sum())
     depth = penetration(s, r.t, x)
-    if depth is not None:
+    row["bounces"] = row["peak_penetration_m"] = row["steady_penetration_m"] = None
+    if depth is not None and len(depth):
         row["bounces"] = sum(c.separated for c in contacts(depth, s.analysis.separation))
-    else:
-        row["bounces"] = None
+        row["peak_penetration_m"] = float(max(depth.max(), 0.0))
+        last = depth[3 * (K // 4) :]
+        if row["stability"] == "stable" and len(last) and last.min() > 0.0:
+            row["steady_penetration_m"] = float(last.mean())
     row.setdefault("settling_time_s", None)
     return row
 
@@ -409,6 +464,9 @@ def columns(sweep: Sweep) -> list[str]:
         "peak_force_N",
         "bounces",
         "settling_time_s",
+        "peak_penetration_m",
+        "steady_penetration_m",
+        "pc_variation_N",
     ]
 
 
@@ -442,7 +500,7 @@ def run_job(job_data: dict, variant: str, indices: list[int], nthread: int) -> l
         if key not in b_device:
             b_device[key] = device_damping(s)
         row = {"variant": variant, "point": i, **sweep.points[i].values}
-        row.update(classify(r, s, sweep.spec.tolerance, b_device[key]))
+        row.update(classify(r, s, sweep.spec.tolerance, b_device[key], sweep.spec.stability))
         rows.append(row)
     return rows
 
@@ -470,6 +528,7 @@ def _spec_data(sweep: Sweep) -> dict:
         "tolerance": s.tolerance,
         "duration": s.duration,
         "batch_size": s.batch_size,
+        "stability": s.stability,
         "source": s.source,
         "axes": [
             {
@@ -496,13 +555,15 @@ def identity(sweep: Sweep) -> dict[str, Any]:
             "base": to_dict(sweep.base),
             "set": dict(s.set),
             "overrides": [list(kv) for kv in sweep.overrides],
-            "axes": [{"key": ax.key, "values": ax.grid()} for ax in s.axes],
+            "axes": [{"key": ax.key, "values": ax.grid()} for ax in s.axes],  # a list: zipped
             "variants": list(s.variants),
             "columns": columns(sweep),
             "stability_rules": {
                 "rest_excursion_m": REST_EXCURSION,
                 "decay_ratio": DECAY_RATIO,
-                "wall_still_separating_in_last_quarter": "oscillating",
+                "wall_still_separating_in_last_quarter": (
+                    "oscillating" if s.stability == "settled" else "not tested"
+                ),
             },
             "model_sha256": hashlib.sha256(model).hexdigest(),
             "versions": {"hapticsim": __version__, "mujoco": mujoco.__version__},
@@ -590,6 +651,9 @@ _CELLS: dict[str, tuple[Callable[[str], bool], str]] = {
     "peak_force_N": (_float_cell, "a number"),
     "bounces": (lambda c: c == "" or _NUMBER.fullmatch(c) is not None, "a count or empty"),
     "settling_time_s": (lambda c: _float_cell(c, empty=True), "a number or empty"),
+    "peak_penetration_m": (lambda c: _float_cell(c, empty=True), "a number or empty"),
+    "steady_penetration_m": (lambda c: _float_cell(c, empty=True), "a number or empty"),
+    "pc_variation_N": (_float_cell, "a number"),
 }
 
 

@@ -515,8 +515,11 @@ def zwidth_figure(
     b_device: float | None,
     path: Path,
     k_grid: Sequence[float] = (),
+    title: str = "Z-width: the passive region's boundary (VE port)",
+    what: str = "largest passive K",
 ) -> Path:
-    """Z-width: the largest passive K for each B, per variant. Variants with the same curve are
+    """Z-width: the largest passive K for each B, per variant (``what`` the curve is, in the
+    legend). Variants with the same curve are
     said to coincide in the legend; each has its own marker and width (``none`` widest, drawn
     first), so that all stay visible. The K axis is logarithmic if the swept K (``k_grid``, else
     the curves') are geometric."""
@@ -531,7 +534,7 @@ def zwidth_figure(
         allk.extend(K if not k_grid else [])
         s = style.variant(v)
         same = [w for w, d in curves.items() if w != v and d == c]
-        label = f"{v}: largest passive K" + (f" (coincides with {', '.join(same)})" if same else "")
+        label = f"{v}: {what}" + (f" (coincides with {', '.join(same)})" if same else "")
         ax.plot(
             K,
             B,
@@ -547,7 +550,7 @@ def zwidth_figure(
         _colgate_line(ax, b_device, T, np.array(allb))
     ax.set_xlabel(_LABELS["environment.stiffness"])
     ax.set_ylabel(_LABELS["environment.damping"])
-    ax.set_title("Z-width: the passive region's boundary (VE port)", fontsize=10)
+    ax.set_title(title, fontsize=10)
     if allk:
         _scale(ax, "x", allk)
     ax.legend(**LEGEND)
