@@ -42,6 +42,7 @@ def _rows(oks: list[bool], variant: str = "predictive") -> list[dict]:
             "stability": "stable" if ok else "oscillating",
             "passive_device": "True",
             "steady_penetration_m": "",
+            "steady_force_N": "",
             "peak_penetration_m": "0.001",
             "pc_variation_N": "1.0",
             "settling_time_s": "",
@@ -104,3 +105,44 @@ def test_quick_ranking_agrees_with_the_full_one(quick):
 
 def test_readme_block_is_the_shipped_results():
     assert read_block("bench-methods") == bm.readme_block()
+
+
+# --- the methods' papers' claims, on the shipped rows ---------------------------------------
+
+
+@pytest.fixture(scope="module")
+def claims():
+    found: dict[tuple[str, str], bm.MethodClaim] = {}
+    for c in bm.method_claims(bm.shipped_rows()):
+        found[(c.method, c.claim.split()[0])] = c
+    return found
+
+
+@pytest.mark.parametrize(
+    "which",
+    [
+        ("energy_bounding", "stable"),  # at every K of the grid, every B, every condition
+        ("energy_bounding", "softer"),  # deeper impacts relative to the predictive, at speed
+        ("windowed", "acts"),  # 16 samples after any history (N = 30); leak <= (N+1) e
+        ("virtual_coupling", "the"),  # never stiffer than K_c
+    ],
+)
+def test_claim_holds(claims, which):
+    c = claims[which]
+    assert c.holds, c.measured
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not reproduce: at 120 kN/m reference energy following chatters 0.88x as much "
+    "as the predictive PO/PC (median over the 24 conditions), not a removal; the PC still pays "
+    "each sample's (K/2)|dx|^2 in the next (capped at 300 N s/m as the seed's); see also "
+    "test_methods_reference_energy's uncapped case",
+)
+def test_claim_reference_energy_removes_chattering(claims):
+    c = claims[("reference_energy", "removes")]
+    assert c.holds, c.measured
+
+
+def test_claims_block_is_the_shipped_results():
+    assert read_block("method-claims") == bm.claims_block()

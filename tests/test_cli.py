@@ -574,3 +574,11 @@ def test_a_workspace_exit_also_exits_3(tmp_path):
         "--quiet",
     )
     assert p.returncode == 3 and p.stderr.count("\n") == 1 and "left the workspace" in p.stderr
+
+
+def test_python_dash_m_is_the_cli():
+    """``python -m hapticsim`` runs the same command line (exit codes included)."""
+    ok = subprocess.run([sys.executable, "-m", "hapticsim", "--version"], capture_output=True)
+    assert ok.returncode == 0 and ok.stdout.startswith(b"hapticsim ")
+    bad = subprocess.run([sys.executable, "-m", "hapticsim", "run", "/nonexistent.yaml"])
+    assert bad.returncode == 2

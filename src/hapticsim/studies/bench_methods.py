@@ -13,8 +13,11 @@ What is measured, per method:
   the tolerance; :mod:`.sweep`'s verdicts), 0 if the softest K already fails; then the minimum
   over the conditions: the worst case. At B = 0 the headline; over B the K-B boundary.
 - **What it costs the user**, at the paper's wall (K = :data:`COST_STIFFNESS`, B = 0), worst case
-  over the conditions: the perceived stiffness (push force over steady penetration; the softest
-  condition, and at which speed), the peak penetration at impact, the method's total force
+  over the conditions: the perceived stiffness (the wall's force over the penetration, both
+  averaged over the last quarter of a run that is stable and in contact throughout it: the
+  push as it reaches the wall, which over a slow approach is still rising at the end of the
+  run, and without the part the device's friction holds; the softest condition, and at which
+  speed), the peak penetration at impact, the method's total force
   variation ``sum |f_PC(k) - f_PC(k-1)|`` (chattering), the time to settle (the slowest; a
   condition that does not settle is counted), and the worst (lowest) E_true.
 
@@ -211,13 +214,12 @@ def condition_rows(spec: BenchSpec, c: Condition, results: list[dict]) -> list[d
             cost = [r for r in line if float(r["environment.stiffness"]) == COST_STIFFNESS]
             if B == 0.0 and cost:
                 r = cost[0]
-                steady = _num(r["steady_penetration_m"])
-                push = c.hand["hand.press.force"]
+                steady, force = _num(r["steady_penetration_m"]), _num(r["steady_force_N"])
                 row.update(
                     {
                         "stability": r["stability"],
                         "passive_device": r["passive_device"],
-                        "perceived_N_m": push / steady if steady and steady > 0 else "",
+                        "perceived_N_m": force / steady if force and steady else "",
                         "peak_penetration_m": r["peak_penetration_m"],
                         "pc_variation_N": r["pc_variation_N"],
                         "settling_time_s": r["settling_time_s"],
@@ -365,8 +367,6 @@ def run_bench(
 ) -> dict[str, Any]:
     """Run (or resume) every condition's sweep in ``out``, then write the tables, the figure,
     the recording and ``bench.json``; returns the summary."""
-    from ..views import figures
-
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
@@ -388,17 +388,7 @@ def run_bench(
     write_csv(out / "methods.csv", summary, METHOD_COLUMNS)
     with atomic_path(out / "methods.md") as tmp:
         tmp.write_text(markdown_table(summary) + "\n")
-    curves = {s["variant"]: sorted(s["boundary"].items()) for s in summary}
-    base = load_scenario(shipped_scenario(BASE))
-    figures.zwidth_figure(
-        curves,
-        base.sample_period,
-        None,
-        out / "boundaries.png",
-        spec.stiffness,
-        title=f"Robust Z-width: worst case over {len(conds)} conditions",
-        what="largest K stable and passive with the device",
-    )
+    boundaries_figure(summary, spec.stiffness, len(conds), out / "boundaries.png")
     info: dict[str, Any] = {
         "spec": {k: getattr(spec, k) for k in spec.__dataclass_fields__},
         "conditions": [c.label for c in conds],
@@ -410,6 +400,26 @@ def run_bench(
     info["seconds"] = time.perf_counter() - t0
     write_json(out / "bench.json", info)
     return info
+
+
+def boundaries_figure(
+    summary: list[dict], k_grid: Sequence[float], conditions: int, path: Path
+) -> Path:
+    """The worst-case K-B boundary of every method on one axis."""
+    from ..views import figures
+
+    curves = {s["variant"]: sorted(s["boundary"].items()) for s in summary}
+    base = load_scenario(shipped_scenario(BASE))
+    return figures.zwidth_figure(
+        curves,
+        base.sample_period,
+        None,
+        path,
+        k_grid,
+        title=f"Robust Z-width, worst case over {conditions} conditions:\nthe largest K "
+        "stable and passive with the device (and every grid K below it)",
+        what="",
+    )
 
 
 def record_worst(spec: BenchSpec, summary: list[dict], conds: list[Condition], path: Path) -> Path:
@@ -445,6 +455,15 @@ def readme_block(path: Path = SHIPPED) -> str:
         + " > ".join(" = ".join(g) for g in ranking(summary))
         + ".\n\n"
         + markdown_table(summary)
+        + "\n\nThe hands (seed "
+        + f"{FULL.seed}): "
+        + "; ".join(
+            f"{i} {h['grip']}: k1 {h['grasp_stiffness']:g} N/m, b1 {h['grasp_damping']:g} N·s/m, "
+            f"M {h['mass']:g} kg, k2 {h['arm_stiffness']:g} N/m, b2 {h['arm_damping']:g} N·s/m, "
+            f"push {h['push']:g} N"
+            for i, h in enumerate(hand_population(FULL))
+        )
+        + ".\n"
     )
 
 
@@ -602,10 +621,10 @@ def method_claims(rows: list[dict]) -> list[MethodClaim]:
         MethodClaim(
             "virtual_coupling",
             "the wall feels no stiffer than the coupling (its stiffness ceiling)",
-            f"perceived stiffness at 120 kN/m: at most {max(felt) / 1e3:.3g} kN/m over "
-            f"{len(felt)} settled conditions; K_c = {k_c / 1e3:.3g} kN/m (push over steady "
-            "penetration: the device's friction holds part of the push, +-0.5 N)",
-            max(felt) <= k_c * 1.35,
+            f"perceived stiffness at 120 kN/m: at most {max(felt) / 1e3:.4g} kN/m over "
+            f"{len(felt)} conditions at rest in contact; K_c = {k_c / 1e3:.4g} kN/m, the "
+            f"coupling in series with the wall {k_c * 120e3 / (k_c + 120e3) / 1e3:.4g} kN/m",
+            max(felt) <= k_c,
         )
     )
     return claims
@@ -618,4 +637,4 @@ def claims_block(path: Path = SHIPPED) -> str:
         lines.append(
             f"| {c.method} | {c.claim} | {c.measured} | {'yes' if c.holds else '**no**'} |"
         )
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n"

@@ -36,8 +36,9 @@ Three verdicts per point, each with its own theory to compare with:
 The tolerance ``tol`` [J] is stated in the sweep file; the raw minima are kept to re-threshold.
 
 What a method costs the user, in the same row: ``peak_penetration_m`` (the deepest sample
-inside the contact surface), ``steady_penetration_m`` (the mean depth over the last quarter, for
-a stable run still in contact throughout it; the perceived stiffness is the push over it),
+inside the contact surface), ``steady_penetration_m`` and ``steady_force_N`` (the mean depth and the
+mean force magnitude over the last quarter, for a stable run in contact throughout it; their
+ratio is the perceived stiffness),
 ``pc_variation_N`` (the method's force's total variation ``sum_k |f_PC(k) - f_PC(k-1)|``, its
 chattering) and ``settling_time_s``.
 
@@ -425,13 +426,16 @@ def classify(
     df_pc = np.diff(r.f_pc, axis=0, prepend=np.zeros((1, 3)))
     row["pc_variation_N"] = float(np.linalg.norm(df_pc, axis=1).sum())
     depth = penetration(s, r.t, x)
-    row["bounces"] = row["peak_penetration_m"] = row["steady_penetration_m"] = None
+    row["bounces"] = row["peak_penetration_m"] = None
+    row["steady_penetration_m"] = row["steady_force_N"] = None
     if depth is not None and len(depth):
         row["bounces"] = sum(c.separated for c in contacts(depth, s.analysis.separation))
         row["peak_penetration_m"] = float(max(depth.max(), 0.0))
-        last = depth[3 * (K // 4) :]
+        q = 3 * (K // 4)
+        last = depth[q:]
         if row["stability"] == "stable" and len(last) and last.min() > 0.0:
             row["steady_penetration_m"] = float(last.mean())
+            row["steady_force_N"] = float(np.linalg.norm(r.f_ve[q:], axis=1).mean())
     row.setdefault("settling_time_s", None)
     return row
 
@@ -466,6 +470,7 @@ def columns(sweep: Sweep) -> list[str]:
         "settling_time_s",
         "peak_penetration_m",
         "steady_penetration_m",
+        "steady_force_N",
         "pc_variation_N",
     ]
 
@@ -653,6 +658,7 @@ _CELLS: dict[str, tuple[Callable[[str], bool], str]] = {
     "settling_time_s": (lambda c: _float_cell(c, empty=True), "a number or empty"),
     "peak_penetration_m": (lambda c: _float_cell(c, empty=True), "a number or empty"),
     "steady_penetration_m": (lambda c: _float_cell(c, empty=True), "a number or empty"),
+    "steady_force_N": (lambda c: _float_cell(c, empty=True), "a number or empty"),
     "pc_variation_N": (_float_cell, "a number"),
 }
 

@@ -534,7 +534,9 @@ def zwidth_figure(
         allk.extend(K if not k_grid else [])
         s = style.variant(v)
         same = [w for w, d in curves.items() if w != v and d == c]
-        label = f"{v}: {what}" + (f" (coincides with {', '.join(same)})" if same else "")
+        label = (f"{v}: {what}" if what else v) + (
+            f" (coincides with {', '.join(same)})" if same else ""
+        )
         ax.plot(
             K,
             B,
