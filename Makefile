@@ -52,7 +52,7 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-# The methods' robust Z-width benchmark (~10 min on 2 cores): its per-condition results and
+# The methods' robust Z-width benchmark (several minutes on 2 cores): its per-condition results and
 # figure are shipped in docs/, the README's blocks are made from them.
 bench-methods: $(STAMP)
 	$(BIN)/hapticsim bench-methods --out out/bench_methods
