@@ -502,3 +502,14 @@ def test_the_decaying_rule_lets_a_bouncing_handle_be_stable():
     r = simulate_batch([s], "none", 1)[0]
     assert verdict(r, s) == "oscillating"
     assert verdict(r, s, "decaying") == "stable"
+
+
+def test_a_changed_population_is_refused_naming_its_keys(tmp_path, capsys):
+    """Rerunning into a folder whose keys-that-move-together axis had other rows: one line
+    naming the axis by its keys joined with '+', exit 2 (it was a traceback)."""
+    axes = "[{key: [hand.mass, hand.grasp_stiffness], values: [[0.1, 300.0], [0.4, 900.0]]}]"
+    out = tmp_path / "out"
+    assert _sweep_cli(_tiny(tmp_path, axes=axes), out) == 0
+    other = axes.replace("900.0", "800.0")
+    assert _sweep_cli(_tiny(tmp_path, "other.yaml", axes=other), out) == 2
+    assert "axes.hand.mass+hand.grasp_stiffness" in _one_error_line(capsys)

@@ -597,12 +597,17 @@ def _differences(old: dict, new: dict) -> list[str]:
             fa, fb = flatten(a), flatten(b)
             out += [f"base.{x}" for x in sorted(set(fa) | set(fb)) if fa.get(x) != fb.get(x)]
         elif k == "axes" and isinstance(a, list) and isinstance(b, list):
-            ga, gb = ({ax.get("key"): ax.get("values") for ax in g} for g in (a, b))
+            ga, gb = ({_axis_name(ax.get("key")): ax.get("values") for ax in g} for g in (a, b))
             keys = [x for x in dict.fromkeys([*ga, *gb]) if ga.get(x) != gb.get(x)]
             out += [f"axes.{x}" for x in keys] or ["axes (their order)"]
         else:
             out.append(k)
     return out
+
+
+def _axis_name(key: Any) -> str:
+    """An axis's key as a message names it (keys that move together joined with '+')."""
+    return "+".join(map(str, key)) if isinstance(key, list | tuple) else str(key)
 
 
 def _cell(v: Any) -> str:
