@@ -255,3 +255,30 @@ def test_shipped_methods_run_in_the_loop(name):
     copies = [with_changes(s, **{"environment.stiffness": k}) for k in (3e4, 1.2e5)]
     for copy, rb in zip(copies, simulate_batch(copies, name, nthread=1), strict=True):
         assert rb == simulate(copy, name)
+
+
+@pytest.mark.parametrize(
+    ("po", "change", "message"),
+    [
+        (
+            "virtual_coupling",
+            "methods.virtual_coupling.damping=9",
+            "methods.virtual_coupling.damping: 9 N·s/m must be below the device's least axis "
+            "damping b = 8 N·s/m (device.damping; allowed [0, 8) N·s/m)",
+        ),
+        (
+            "energy_bounding",
+            "device.damping=0",
+            "device.damping: energy_bounding needs the device's viscous damping b > 0",
+        ),
+    ],
+)
+def test_a_method_that_cannot_run_is_one_line(tmp_path, capsys, po, change, message):
+    """A method refusing the scenario's device: one line naming the file and the key, exit 2,
+    nothing written (it was a traceback)."""
+    out = tmp_path / "out"
+    args = ["run", str(WALL), "--po", po, "--set", change, "--set", "duration=0.05"]
+    assert main([*args, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{WALL}: {message}" in err, err
+    assert not out.exists() or not any(out.iterdir())

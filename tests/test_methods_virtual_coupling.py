@@ -75,7 +75,7 @@ def test_coupling_damping_costs_stiffness():
     assert ceilings == sorted(ceilings, reverse=True)
     with pytest.raises(ValueError, match="no absolutely stable coupling"):
         stiffest_coupling(B, B, T)
-    with pytest.raises(ValueError, match="no absolutely stable coupling"):
+    with pytest.raises(ValueError, match="no coupling stiffness is absolutely stable"):
         make(damping=B)
 
 

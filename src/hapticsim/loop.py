@@ -38,9 +38,10 @@ from .sampled.computer import HapticComputer
 from .sampled.encoder import Encoder
 from .sampled.environments import make_environment
 from .sampled.flexible_control import CONTROLLERS, flexible_computer
+from .sampled.methods import MethodError
 from .sampled.methods.device_info import DeviceInfo
 from .sampled.passivity import PassivityController, PCSettings
-from .scenario import Scenario, flatten, to_dict
+from .scenario import Scenario, ScenarioError, flatten, to_dict
 
 _PROGRESS_EVERY = 200  # samples between progress-bar updates (an update costs ~µs)
 
@@ -112,11 +113,11 @@ def make_computer(
         return _device_info(group, models)
 
     environment = make_environment(_batched_environment(group), first.sample_period)
-    return HapticComputer(
-        Encoder(first.encoder.resolution),
-        environment,
-        PassivityController(settings, first.method_settings(variant), device, environment),
-    )
+    try:
+        pc = PassivityController(settings, first.method_settings(variant), device, environment)
+    except MethodError as e:  # before anything runs or is written: one line naming the file
+        raise ScenarioError(f"{first.source}: {e}") from None
+    return HapticComputer(Encoder(first.encoder.resolution), environment, pc)
 
 
 def _device_info(group: Sequence[Scenario], models: Sequence[Any] | None) -> DeviceInfo:

@@ -78,6 +78,11 @@ RESERVED = frozenset(
 )
 
 
+class MethodError(ValueError):
+    """A method cannot run with this scenario's device or VE: one line naming the key (the loop
+    turns it into a :class:`~hapticsim.scenario.ScenarioError` naming the file)."""
+
+
 @dataclass(frozen=True)
 class MethodContext:
     """What a method is built with: ``pc`` the run's sample period, motor limit and the seed
@@ -142,11 +147,16 @@ class EngineMethod(Method):
         device = None
         if self.needs_device:
             if context.device is None:
-                raise ValueError(f"{self.name}: needs the device's model card (none given)")
+                raise MethodError(f"{self.name}: needs the device's model card (none given)")
             device = context.device()
-        self._engine = self.engine(
-            self.settings, pc.sample_period, pc.force_limit, device, **self.engine_arguments()
-        )
+        try:
+            self._engine = self.engine(
+                self.settings, pc.sample_period, pc.force_limit, device, **self.engine_arguments()
+            )
+        except MethodError:
+            raise
+        except ValueError as e:  # the engine refuses the device or its settings
+            raise MethodError(str(e)) from None
         self._ledger = context.ledger
         self._force_at = getattr(context.environment, "force_at", None)
         self._published = tuple(self.observers)
@@ -161,7 +171,10 @@ class EngineMethod(Method):
         found = getattr(self.context.environment, name, None)
         if found is None:
             env = type(self.context.environment).__name__
-            raise ValueError(f"{self.name}: needs the environment's {name}(), which {env} lacks")
+            raise MethodError(
+                f"environment.type: the VE {env} has no {name}(), which the method {self.name} "
+                "needs (the wall, the spring and free space have it)"
+            )
         return found
 
     def _publish(self) -> None:

@@ -99,7 +99,10 @@ class _Bounded:
     ) -> None:
         b = self._credited_damping(device)
         if not np.all(np.asarray(b) > 0.0):
-            raise ValueError(f"{self.name}: needs viscous damping b > 0 on every axis, got {b}")
+            raise ValueError(
+                f"device.damping: {self.name} needs the device's viscous damping b > 0 on every "
+                f"axis (allowed for it: (0, 1e6] N·s/m; the model card gives {_show(b)} N·s/m)"
+            )
         self.settings = settings
         self.damping: Triple = tuple(settings.damping_factor * v for v in b)  # type: ignore[assignment]
         self._T = sample_period
@@ -161,3 +164,8 @@ class EnergyBoundingMethod(EngineMethod):
     observers: ClassVar = {"E_eba": "energy the bound may still release"}
     engine = EnergyBounding
     needs_device = True
+
+
+def _show(b: Any) -> str:
+    """Per-axis values (floats, or a batch's arrays) for a one-line message."""
+    return ", ".join(f"{float(np.min(v)):g}" for v in b)

@@ -166,6 +166,13 @@ class VirtualCoupling:
         self._limit = force_limit
         self.damping = settings.damping
         b = device.min_damping
+        if np.any(settings.damping >= np.asarray(b)):
+            raise ValueError(
+                f"methods.virtual_coupling.damping: {settings.damping:g} N·s/m must be below the "
+                f"device's least axis damping b = {float(np.min(b)):g} N·s/m (device.damping; "
+                f"allowed [0, {float(np.min(b)):g}) N·s/m): no coupling stiffness is absolutely "
+                "stable otherwise"
+            )
         if isinstance(b, np.ndarray):  # a batch: each copy's device (most share one)
             ceilings = {v: stiffest_coupling(settings.damping, v, sample_period) for v in set(b)}
             ceiling: Any = np.array([ceilings[v] for v in b])
