@@ -146,3 +146,18 @@ def test_claim_reference_energy_removes_chattering(claims):
 
 def test_claims_block_is_the_shipped_results():
     assert read_block("method-claims") == bm.claims_block()
+
+
+def test_a_folder_of_another_benchmark_is_refused_up_front(quick, capsys, tmp_path):
+    """The full benchmark into the quick run's folder: refused before anything runs (it was
+    refused only at its fourth sweep, after three had run), one line, exit 2; a non-empty
+    folder that is no benchmark's too."""
+    assert main(["bench-methods", "--out", str(quick), "--no-rrd", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds the results of another benchmark" in err
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert main(["bench-methods", "--quick", "--out", str(other), "--quiet"]) == 2
+    assert "not a benchmark's folder" in capsys.readouterr().err
+    assert sorted(p.name for p in other.iterdir()) == ["notes.txt"]

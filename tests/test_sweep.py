@@ -13,7 +13,7 @@ from scipy.linalg import expm
 
 from hapticsim.cli import main
 from hapticsim.loop import simulate_batch
-from hapticsim.scenario import load_scenario, with_changes
+from hapticsim.scenario import ScenarioError, load_scenario, with_changes
 from hapticsim.studies import stability
 from hapticsim.studies.sweep import (
     classify,
@@ -186,7 +186,7 @@ def test_cli_and_bad_sweeps(tmp_path, capsys):
     bad.write_text(open(path).read().replace("environment.damping", "environment.dampnig"))
     assert main(["sweep", str(bad), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "bad.yaml: axes:" in err and "environment.dampnig: unknown key" in err
+    assert "bad.yaml: axes.0:" in err and "environment.dampnig: unknown key" in err
     assert err.count("\n") == 1
 
 
@@ -513,3 +513,43 @@ def test_a_changed_population_is_refused_naming_its_keys(tmp_path, capsys):
     other = axes.replace("900.0", "800.0")
     assert _sweep_cli(_tiny(tmp_path, "other.yaml", axes=other), out) == 2
     assert "axes.hand.mass+hand.grasp_stiffness" in _one_error_line(capsys)
+
+
+def test_every_axis_value_is_checked_before_running(tmp_path, capsys):
+    """A bad value anywhere on an axis (not only the first point's): one line naming the axis
+    and the value, exit 2, nothing written (validate said ok, and the sweep failed mid-run)."""
+    axes = (
+        "[{key: environment.stiffness, values: [1.0e4, 2.0e4]},"
+        " {key: [hand.mass, hand.grasp_stiffness], values: [[0.1, 300.0], [-5, 900.0]]}]"
+    )
+    path = _tiny(tmp_path, axes=axes)
+    assert main(["validate", path]) == 2
+    err = _one_error_line(capsys)
+    assert "axes.1.values.1: hand.mass: Input should be greater than or equal to" in err
+    assert _sweep_cli(path, tmp_path / "o") == 2
+    capsys.readouterr()
+    assert not (tmp_path / "o").exists()
+
+
+def test_output_folder_and_workers_errors_are_one_line(tmp_path, capsys):
+    taken = tmp_path / "taken"
+    taken.write_text("a file")
+    sweep = load_sweep(_tiny(tmp_path))
+    with pytest.raises(ScenarioError, match=r"not a folder|cannot create the folder"):
+        run_sweep(sweep, taken, progress=False)
+    with pytest.raises(ScenarioError, match=r"--workers: must be in \[0, 1024\]"):
+        run_sweep(sweep, tmp_path / "w", workers=10**12, progress=False)
+    assert main(["sweep", _tiny(tmp_path), "--workers", "99999", "--quiet"]) == 2
+    assert "--workers: must be in [0, 1024]" in _one_error_line(capsys)
+
+
+def test_no_maps_for_an_axis_that_is_not_a_number(tmp_path):
+    """A sweep whose first two axes are not both numbers writes its results and report without
+    maps (it crashed after simulating every point)."""
+    axes = "[{key: hand.enabled, values: [true, false]}, {key: hand.mass, values: [0.1]}]"
+    out = tmp_path / "out"
+    run_sweep(load_sweep(_tiny(tmp_path, axes=axes)), out, progress=False)
+    from hapticsim.studies.sweep import write_report
+
+    info = write_report(load_sweep(_tiny(tmp_path, axes=axes)), out)
+    assert "summary" in info and not list(out.glob("map_*.png"))

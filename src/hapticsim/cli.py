@@ -398,8 +398,7 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from .studies.sweep import sweep_command
 
-    if a.workers < 0:
-        raise UsageError(f"--workers: must be >= 0 (0: all cores), got {a.workers}")
+    _check_workers(a.workers)
     from .studies.sweep import load_sweep
 
     sweep = load_sweep(a.sweep, a.set)  # a bad sweep file leaves no folder behind
@@ -430,11 +429,17 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _check_workers(n: int) -> None:
+    from .studies.sweep import MAX_WORKERS
+
+    if not 0 <= n <= MAX_WORKERS:
+        raise UsageError(f"--workers: must be in [0, {MAX_WORKERS}] (0: all cores), got {n}")
+
+
 def _cmd_bench_methods(a: argparse.Namespace) -> int:
     from .studies.bench_methods import FULL, QUICK, run_bench
 
-    if a.workers < 0:
-        raise UsageError(f"--workers: must be >= 0 (0: all cores), got {a.workers}")
+    _check_workers(a.workers)
     spec = QUICK if a.quick else FULL
     out = Path(a.out or ("out/bench_methods_quick" if a.quick else "out/bench_methods"))
     _writable_dir(out)

@@ -369,8 +369,9 @@ def run_bench(
     the recording and ``bench.json``; returns the summary."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict] = []
     conds = conditions(spec)
+    _bind(out, spec, conds, force)
+    rows: list[dict] = []
     groups = {c.group: [g for g in conds if g.group == c.group] for c in conds}
     bar = tqdm(total=len(conds), desc="bench-methods", unit="condition", disable=not progress)
     with bar:
@@ -400,6 +401,38 @@ def run_bench(
     info["seconds"] = time.perf_counter() - t0
     write_json(out / "bench.json", info)
     return info
+
+
+MANIFEST = "bench_manifest.json"
+
+
+def _bind(out: Path, spec: BenchSpec, conds: list[Condition], force: bool) -> None:
+    """Bind ``out`` to this benchmark before anything runs: a folder holding another one's
+    results (another spec: full against quick, other hands or grid) is refused in one line
+    unless ``force`` (then each condition's sweep replaces its own folder too)."""
+    import json
+
+    from ..scenario import ScenarioError
+
+    spec_data = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
+    ident = json.loads(json.dumps({"spec": spec_data, "conditions": [c.label for c in conds]}))
+    path = out / MANIFEST
+    if path.exists() and not force:
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            old = None
+        if old != ident:
+            raise ScenarioError(
+                f"{out}: holds the results of another benchmark (see its {MANIFEST}); rerun "
+                "with --force to replace them, or give another --out"
+            )
+    elif not path.exists() and any(out.iterdir()) and not force:
+        raise ScenarioError(
+            f"{out}: not empty and not a benchmark's folder (no {MANIFEST}); give an empty or "
+            "new --out, or --force"
+        )
+    write_json(path, ident)
 
 
 def boundaries_figure(

@@ -117,6 +117,7 @@ CPU_PER_COPY_SAMPLE = 70e-6  # s
 BYTES_PER_COPY_SAMPLE = 330  # B
 BYTES_PER_RUN = 3000  # B: a point, its scenario's batch key and its row read back on resume
 DASK_CONNECT_TIMEOUT = 5.0  # s to reach a dask scheduler before giving up
+MAX_WORKERS = 1024  # threads a batch may use (MuJoCo's thread pool takes an int)
 MANIFEST = "manifest.json"
 # How point seeds are derived (part of the identity: changing the rule changes the rows).
 SEEDING = "faults.seed = SeedSequence([base faults.seed, sha256(point values)]), v1"
@@ -211,7 +212,7 @@ class Sweep:
             self.points.append(Point(i, values))
         self.keys = [k for ax in spec.axes for k in ax.keys]
         if self.points:
-            self.scenario(self.points[0])  # every axis key must reach the scenario
+            self._check_axes(grids)
 
     def _base(self) -> Scenario:
         spec = self.spec
@@ -233,6 +234,21 @@ class Sweep:
             return with_changes(base, **dict(self.overrides))
         except ScenarioError as e:
             raise ScenarioError(f"--set: {e}") from None
+
+    def _check_axes(self, grids: list[list[Any]]) -> None:
+        """Every value of every axis, with the other axes at their first value, must make a
+        valid scenario: checked before anything runs (one line naming the axis and value)."""
+        first = self.points[0].values
+        base = str(getattr(self.base, "source", ""))
+        for i, (ax, grid) in enumerate(zip(self.spec.axes, grids, strict=True)):
+            for j, v in enumerate(grid):
+                try:
+                    self.scenario(Point(0, {**first, **ax.assign(v)}))
+                except ScenarioError as e:
+                    text = str(e).removeprefix(f"{self.spec.source}: axes: ")
+                    text = text.removeprefix(f"{base}: ") if base else text
+                    where = f"axes.{i}.values.{j}" if ax.values is not None else f"axes.{i}"
+                    raise ScenarioError(f"{self.spec.source}: {where}: {text}") from None
 
     def scenario(self, p: Point) -> Scenario:
         """The scenario of one point (its ``faults.seed``: :func:`point_seed`)."""
@@ -847,13 +863,22 @@ def _connect(address: str) -> Any:
             f"--dask {address}: dask.distributed is not installed (pip install 'hapticsim[dask]')"
         ) from None
     try:
-        return Client(address, timeout=DASK_CONNECT_TIMEOUT)
+        client = Client(address, timeout=DASK_CONNECT_TIMEOUT)
     except Exception as e:  # a malformed address (ValueError), no scheduler there (OSError), ...
         if isinstance(e, OSError | ValueError):
             reason = " ".join(str(e).split()) or type(e).__name__
         else:  # something answered, but not in dask's protocol
             reason = f"what answered is not a dask scheduler: {type(e).__name__}"
         raise ScenarioError(f"--dask {address}: cannot use this scheduler ({reason})") from None
+    try:  # a scheduler without workers would take the batches and never run them
+        client.wait_for_workers(1, timeout=DASK_CONNECT_TIMEOUT)
+    except Exception:
+        client.close()
+        raise ScenarioError(
+            f"--dask {address}: the scheduler has no workers (none joined within "
+            f"{DASK_CONNECT_TIMEOUT:g} s; start one with `dask worker {address}`)"
+        ) from None
+    return client
 
 
 def run_sweep(
@@ -869,9 +894,18 @@ def run_sweep(
     threads per batch (0: all cores). ``force``: replace the results of another sweep in
     ``out`` (without it they are refused). ``on_batch``: called with the number of finished
     batches (a hook for tests)."""
+    if not 0 <= workers <= MAX_WORKERS:
+        raise ScenarioError(
+            f"--workers: must be in [0, {MAX_WORKERS}] (0: all cores), got {workers}"
+        )
     client = _connect(dask_address) if dask_address is not None else None
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise ScenarioError(f"{out}: cannot create the folder ({e.strerror})") from None
+        if not out.is_dir():
+            raise ScenarioError(f"{out}: not a folder (a file has that name)")
         results = _Results(sweep, out, force)
         try:
             _run(sweep, results, workers, client, progress, on_batch)
@@ -986,6 +1020,14 @@ def linear_boundary(
     return out
 
 
+def _numeric(sweep: Sweep, key: str) -> bool:
+    """Whether every point's value of ``key`` is a number (a map needs two such axes)."""
+    return all(
+        isinstance(p.values[key], int | float) and not isinstance(p.values[key], bool)
+        for p in sweep.points
+    )
+
+
 def write_report(sweep: Sweep, out: Path) -> dict[str, Any]:
     """Maps, Z-width curves and sweep.json from the results file."""
     from ..views import figures
@@ -994,7 +1036,7 @@ def write_report(sweep: Sweep, out: Path) -> dict[str, Any]:
     summary = summarize_sweep(sweep, rows)
     base = sweep.base
     info: dict[str, Any] = {"sweep": _spec_data(sweep), "summary": summary}
-    if len(sweep.keys) >= 2:
+    if len(sweep.keys) >= 2 and all(_numeric(sweep, k) for k in sweep.keys[:2]):
         kkey, bkey = sweep.keys[:2]
         first_rest = {k: str(sweep.points[0].values[k]) for k in sweep.keys[2:]}
         plane = [r for r in rows if all(r[k] == v for k, v in first_rest.items())]

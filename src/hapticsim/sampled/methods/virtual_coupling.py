@@ -76,6 +76,7 @@ NEWTON_ITERATIONS = 8
 NEWTON_TOLERANCE = 1e-9  # N, on |coupling force - VE force|
 BISECTIONS = 52  # halvings of the last Newton step where Newton cycles (to 2^-52 of it)
 GRID = 4096  # frequency points on (0, π/T]
+MIN_DAMPING = 1e-9  # N·s/m: below this the coupling's design has no meaningful stiffness
 
 
 def two_port(
@@ -113,9 +114,13 @@ def stiffest_coupling(B_c: float, b: float, T: float, rel_tol: float = 1e-9) -> 
     scale = 2.0 * b / T  # the answer's order (Colgate-Schenkel at B_c = 0)
     lo, hi = 0.0, scale
     if scale > 0.0 and absolutely_stable(0.0, B_c, b, T):
-        while absolutely_stable(hi, B_c, b, T):
+        for _ in range(64):  # the answer is below 2 scale; bounded for a subnormal b
+            if not absolutely_stable(hi, B_c, b, T):
+                break
             lo, hi = hi, 2.0 * hi
-        while hi - lo > rel_tol * hi and hi > rel_tol * scale:
+        for _ in range(200):  # bisection: 2^-200 of the bracket, far below rel_tol
+            if not (hi - lo > rel_tol * hi and hi > rel_tol * scale):
+                break
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if absolutely_stable(mid, B_c, b, T) else (lo, mid)
     if not lo > rel_tol * scale:
@@ -166,6 +171,12 @@ class VirtualCoupling:
         self._limit = force_limit
         self.damping = settings.damping
         b = device.min_damping
+        if not np.all(np.asarray(b) >= MIN_DAMPING):
+            raise ValueError(
+                f"device.damping: the virtual coupling needs the device's viscous damping on "
+                f"every axis >= {MIN_DAMPING:g} N·s/m (the model card's least: "
+                f"{float(np.min(b)):g} N·s/m): without it no coupling stiffness is stable"
+            )
         if np.any(settings.damping >= np.asarray(b)):
             raise ValueError(
                 f"methods.virtual_coupling.damping: {settings.damping:g} N·s/m must be below the "
@@ -173,11 +184,20 @@ class VirtualCoupling:
                 f"allowed [0, {float(np.min(b)):g}) N·s/m): no coupling stiffness is absolutely "
                 "stable otherwise"
             )
-        if isinstance(b, np.ndarray):  # a batch: each copy's device (most share one)
-            ceilings = {v: stiffest_coupling(settings.damping, v, sample_period) for v in set(b)}
-            ceiling: Any = np.array([ceilings[v] for v in b])
-        else:
-            ceiling = stiffest_coupling(settings.damping, b, sample_period)
+        try:
+            if isinstance(b, np.ndarray):  # a batch: each copy's device (most share one)
+                ceilings = {
+                    v: stiffest_coupling(settings.damping, v, sample_period) for v in set(b)
+                }
+                ceiling: Any = np.array([ceilings[v] for v in b])
+            else:
+                ceiling = stiffest_coupling(settings.damping, b, sample_period)
+        except ValueError:  # B_c a hair below b
+            raise ValueError(
+                f"methods.virtual_coupling.damping: {settings.damping!r} N·s/m leaves no "
+                f"absolutely stable coupling stiffness on b = {float(np.min(b)):g} N·s/m "
+                "(device.damping); lower it"
+            ) from None
         self.stiffness = settings.stiffness_fraction * ceiling
         self.reset((0.0, 0.0, 0.0))
 
