@@ -553,3 +553,42 @@ def test_no_maps_for_an_axis_that_is_not_a_number(tmp_path):
 
     info = write_report(load_sweep(_tiny(tmp_path, axes=axes)), out)
     assert "summary" in info and not list(out.glob("map_*.png"))
+
+
+@pytest.mark.parametrize(
+    ("axes", "message"),
+    [
+        ("[{key: name, values: [a, b]}]", "axes.0.key: 'name' cannot be swept"),
+        (
+            "[{key: hand.mass, values: [0.1]}, {key: hand, values: [{mass: 0.2}]}]",
+            "axes.1.key: 'hand' overlaps axis 0's 'hand.mass'",
+        ),
+    ],
+)
+def test_keys_that_would_be_overwritten_are_refused(tmp_path, capsys, axes, message):
+    assert main(["validate", _tiny(tmp_path, axes=axes)]) == 2
+    assert message in _one_error_line(capsys)
+
+
+def test_a_diverged_run_is_not_passive():
+    """Its minima cover only the samples before it stopped (maybe one): not a passivity."""
+    from hapticsim.studies.sweep import passivity_verdicts
+
+    minima = {"min_W_sampled_J": "0.0", "min_E_true_J": "0.0", "min_E_true_plus_damping_J": "0.0"}
+    assert passivity_verdicts({**minima, "diverged": "False"}, 1e-3) == {
+        "passive": True,
+        "passive_device": True,
+    }
+    assert passivity_verdicts({**minima, "diverged": True}, 1e-3) == {
+        "passive": False,
+        "passive_device": False,
+    }
+
+
+def test_empty_paths_and_a_bad_scheduler_leave_no_folder(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["sweep", _tiny(tmp_path), "--out", ""]) == 2
+    assert "--out: an empty path" in _one_error_line(capsys)
+    assert main(["sweep", _tiny(tmp_path), "--out", str(out), "--dask", "nonsense"]) == 2
+    assert "--dask nonsense: " in _one_error_line(capsys)
+    assert not out.exists()

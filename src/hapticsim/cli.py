@@ -274,6 +274,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
     s = load_scenario(a.scenario, a.set)
     variants = _variants(a.po, s, default="predictive")
     _check_model(s)
+    _no_empty(a, "rrd")
+    _no_empty(a, "out")
     rrd = _rrd_path(a.rrd) if a.rrd else None
     with _mujoco_warnings():
         summary, runs = run_scenario(
@@ -293,6 +295,7 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     s = load_scenario(a.scenario, a.set)
     variants = _variants(a.po, s)
     _check_model(s)
+    _no_empty(a, "rrd")
     # Beside the run folders, not inside one: a run folder holds one configuration only.
     rrd = _rrd_path(
         a.rrd or str(Path("out") / "compare" / f"{_inside(Path('out'), s.name).name}.rrd")
@@ -402,6 +405,8 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     from .studies.sweep import load_sweep
 
     sweep = load_sweep(a.sweep, a.set)  # a bad sweep file leaves no folder behind
+    _no_empty(a, "out")
+    _dask_first(a.dask)
     if a.out:
         _writable_dir(Path(a.out))
     with _mujoco_warnings():
@@ -429,6 +434,20 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _no_empty(a: argparse.Namespace, option: str) -> None:
+    """An option given as an empty string is an error, not its default."""
+    if getattr(a, option, None) == "":
+        raise UsageError(f"--{option}: an empty path (leave the option out for its default)")
+
+
+def _dask_first(address: str | None) -> None:
+    """Reach a --dask scheduler (and one of its workers) before any folder is created."""
+    if address is not None:
+        from .studies.sweep import _connect
+
+        _connect(address).close()
+
+
 def _check_workers(n: int) -> None:
     from .studies.sweep import MAX_WORKERS
 
@@ -441,6 +460,8 @@ def _cmd_bench_methods(a: argparse.Namespace) -> int:
 
     _check_workers(a.workers)
     spec = QUICK if a.quick else FULL
+    _no_empty(a, "out")
+    _dask_first(a.dask)
     out = Path(a.out or ("out/bench_methods_quick" if a.quick else "out/bench_methods"))
     _writable_dir(out)
     with _mujoco_warnings():

@@ -340,6 +340,16 @@ def load_sweep(path: str | Path, overrides: Iterable[str | tuple[str, Any]] = ()
         if not ax.keys:
             raise ScenarioError(f"{p}: axes.{i}.key: empty (give a key or a list of keys)")
         for key in ax.keys:
+            if key == "name":
+                raise ScenarioError(
+                    f"{p}: axes.{i}.key: 'name' cannot be swept (the sweep names each point)"
+                )
+            overlap = [k for k in first if k.startswith(f"{key}.") or key.startswith(f"{k}.")]
+            if overlap:
+                raise ScenarioError(
+                    f"{p}: axes.{i}.key: {key!r} overlaps axis {first[overlap[0]]}'s "
+                    f"{overlap[0]!r} (a section and a key inside it)"
+                )
             if key in first:
                 raise ScenarioError(
                     f"{p}: axes.{i}.key: {key!r} is already axis {first[key]} (one axis a key)"
@@ -458,10 +468,14 @@ def classify(
 
 def passivity_verdicts(minima: dict[str, Any], tolerance: float) -> dict[str, bool]:
     """``passive`` and ``passive_device`` from a row's raw minima [J] (floats, or their text in
-    results.csv): the thresholds alone, so that a new tolerance re-classifies stored rows."""
+    results.csv): the thresholds alone, so that a new tolerance re-classifies stored rows. A
+    run that diverged is neither (its minima cover only the samples before it stopped, maybe
+    none)."""
     w, e, ed = (
         float(minima[k]) for k in ("min_W_sampled_J", "min_E_true_J", "min_E_true_plus_damping_J")
     )
+    if minima.get("diverged") in (True, "True"):
+        return {"passive": False, "passive_device": False}
     return {"passive": w >= -tolerance and e >= -tolerance, "passive_device": ed >= -tolerance}
 
 
