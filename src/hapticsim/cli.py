@@ -22,6 +22,7 @@ import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from .link.protocol import LinkError
 from .loop import SYSTEMS, simulate_variants
@@ -406,15 +407,14 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 
     sweep = load_sweep(a.sweep, a.set)  # a bad sweep file leaves no folder behind
     _no_empty(a, "out")
-    _dask_first(a.dask)
-    if a.out:
-        _writable_dir(Path(a.out))
-    with _mujoco_warnings():
+    with _dask_first(a.dask) as client, _mujoco_warnings():
+        if a.out:
+            _writable_dir(Path(a.out))
         folder, info = sweep_command(
             a.sweep,
             a.out,
             a.workers,
-            a.dask,
+            client,
             not a.quiet,
             overrides=a.set,
             force=a.force,
@@ -440,19 +440,26 @@ def _no_empty(a: argparse.Namespace, option: str) -> None:
         raise UsageError(f"--{option}: an empty path (leave the option out for its default)")
 
 
-def _dask_first(address: str | None) -> None:
-    """Reach a --dask scheduler (and one of its workers) before any folder is created."""
-    if address is not None:
-        from .studies.sweep import _connect
+@contextlib.contextmanager
+def _dask_first(address: str | None) -> Iterator[Any]:
+    """A --dask scheduler reached (with one of its workers) before any folder is created; the
+    one client the command's sweeps use, closed at the end (None without --dask)."""
+    if address is None:
+        yield None
+        return
+    from .studies.sweep import _connect
 
-        _connect(address).close()
+    client = _connect(address)
+    try:
+        yield client
+    finally:
+        client.close()
 
 
 def _check_workers(n: int) -> None:
-    from .studies.sweep import MAX_WORKERS
+    from .studies.sweep import check_workers
 
-    if not 0 <= n <= MAX_WORKERS:
-        raise UsageError(f"--workers: must be in [0, {MAX_WORKERS}] (0: all cores), got {n}")
+    check_workers(n)
 
 
 def _cmd_bench_methods(a: argparse.Namespace) -> int:
@@ -461,11 +468,10 @@ def _cmd_bench_methods(a: argparse.Namespace) -> int:
     _check_workers(a.workers)
     spec = QUICK if a.quick else FULL
     _no_empty(a, "out")
-    _dask_first(a.dask)
     out = Path(a.out or ("out/bench_methods_quick" if a.quick else "out/bench_methods"))
-    _writable_dir(out)
-    with _mujoco_warnings():
-        info = run_bench(spec, out, a.workers, a.dask, not a.quiet, a.force, not a.no_rrd)
+    with _dask_first(a.dask) as client, _mujoco_warnings():
+        _writable_dir(out)
+        info = run_bench(spec, out, a.workers, client, not a.quiet, a.force, not a.no_rrd)
     if a.quiet:
         return 0
     print((out / "methods.md").read_text(), end="")

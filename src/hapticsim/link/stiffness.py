@@ -20,6 +20,7 @@ import numpy as np
 
 from hapticsim import PC_VARIANTS, load_scenario, simulate_batch, summarize, with_changes
 from hapticsim.studies.sweep import stability as stability_verdict
+from hapticsim.studies.sweep import stable_up_to
 
 from .trace import OFF, Trace, read_trace, write_trace
 
@@ -74,12 +75,7 @@ def timings(ideal: Path) -> list[tuple[str, list[Window], int]]:
 
 def stable_to(verdicts: list[str]) -> float | None:
     """The largest K of the grid up to which every K is stable (None: not the first)."""
-    best = None
-    for k, v in zip(GRID, verdicts, strict=True):
-        if v != "stable":
-            break
-        best = k
-    return best
+    return stable_up_to((k, v == "stable") for k, v in zip(GRID, verdicts, strict=True))
 
 
 def run(variants: list[str]) -> list[dict]:

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from ..settings import key
 from ..vec import Vec, dot, ops_for, scale
 from .methods import MethodContext, method_class
 
@@ -57,6 +58,26 @@ def predicted_energy(W: Any, f: Vec, dx: Vec) -> Any:
     accumulated, because the exact term replaces it one sample later.
     """
     return W + dot(f, dx)
+
+
+def damping_gain(max_damping: float | None, sample_period: float) -> float:
+    """The cap on ``|f_PC| / |Δx|`` [N/m] of a damping cap ``max_damping`` [N·s/m] (None:
+    uncapped, eq. 9 as printed), for :func:`pc_force`'s ``max_gain``."""
+    return math.inf if max_damping is None else max_damping / sample_period
+
+
+def max_damping_key() -> Any:
+    """The setting of a method whose PC may be capped like the seed's (``max_damping``): one
+    declaration, its default the seed PC's cap on the shipped scenario."""
+    return key(
+        300.0,
+        "N·s/m",
+        "cap on the PC's damping |f_PC| T/|Δx|, or null for eq. (9) uncapped (a cap is a "
+        "deviation: while it binds the PC dissipates less than the deficit); the default is the "
+        "seed PC's cap on the shipped scenario",
+        ge=1e-6,
+        le=1e5,
+    )
 
 
 def pc_force(W_c: Any, dx: Vec, max_gain: float = math.inf, max_force: float = math.inf) -> tuple:

@@ -53,7 +53,16 @@ from tqdm import tqdm
 from ..results import atomic_path, write_json
 from ..sampled import methods
 from ..scenario import load_scenario, shipped_scenario, with_changes
-from .sweep import Axis, Sweep, SweepSpec, _cell, run_sweep, sorted_rows
+from .sweep import (
+    Axis,
+    Sweep,
+    SweepSpec,
+    _cell,
+    _connect,
+    run_sweep,
+    sorted_rows,
+    stable_up_to,
+)
 
 BASE = "excalibur_wall_120k"
 COST_STIFFNESS = 120_000.0  # N/m: the seed paper's wall, where the costs are measured
@@ -195,11 +204,7 @@ def condition_rows(spec: BenchSpec, c: Condition, results: list[dict]) -> list[d
                 (r for r in mine if r["variant"] == v and float(r["environment.damping"]) == B),
                 key=lambda r: float(r["environment.stiffness"]),
             )
-            k_max = 0.0
-            for r in line:
-                if not _ok(r):
-                    break
-                k_max = float(r["environment.stiffness"])
+            k_max = stable_up_to((float(r["environment.stiffness"]), _ok(r)) for r in line) or 0.0
             row = {
                 "condition": c.label,
                 "hand": c.index,
@@ -360,13 +365,14 @@ def run_bench(
     spec: BenchSpec,
     out: Path,
     workers: int = 0,
-    dask_address: str | None = None,
+    dask_address: Any = None,
     progress: bool = True,
     force: bool = False,
     rrd: bool = True,
 ) -> dict[str, Any]:
     """Run (or resume) every condition's sweep in ``out``, then write the tables, the figure,
-    the recording and ``bench.json``; returns the summary."""
+    the recording and ``bench.json``; returns the summary. ``dask_address``: a scheduler's
+    address or a connected client (one connection serves every sweep)."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     conds = conditions(spec)
@@ -374,15 +380,20 @@ def run_bench(
     rows: list[dict] = []
     groups = {c.group: [g for g in conds if g.group == c.group] for c in conds}
     bar = tqdm(total=len(conds), desc="bench-methods", unit="condition", disable=not progress)
-    with bar:
-        for name, group in groups.items():
-            run_sweep(
-                group_sweep(spec, group), out / name, workers, dask_address, False, force=force
-            )
-            results = sorted_rows(out / name / "results.csv")
-            for c in group:
-                rows.extend(condition_rows(spec, c, results))
-            bar.update(len(group))
+    own = isinstance(dask_address, str)
+    client = _connect(dask_address) if own else dask_address
+    try:
+        with bar:
+            for name, group in groups.items():
+                sweep = group_sweep(spec, group)
+                run_sweep(sweep, out / name, workers, client, False, force=force)
+                results = sorted_rows(out / name / "results.csv")
+                for c in group:
+                    rows.extend(condition_rows(spec, c, results))
+                bar.update(len(group))
+    finally:
+        if own:
+            client.close()
     write_csv(out / "conditions.csv", rows, CONDITION_COLUMNS)
     text = [{k: "" if v is None else str(v) for k, v in r.items()} for r in rows]
     summary = summarize(text, spec.variants)

@@ -895,24 +895,29 @@ def _connect(address: str) -> Any:
     return client
 
 
+def check_workers(n: int) -> None:
+    """Threads per batch: 0 (all cores) to :data:`MAX_WORKERS`; one line otherwise."""
+    if not 0 <= n <= MAX_WORKERS:
+        raise ScenarioError(f"--workers: must be in [0, {MAX_WORKERS}] (0: all cores), got {n}")
+
+
 def run_sweep(
     sweep: Sweep,
     out: Path,
     workers: int = 0,
-    dask_address: str | None = None,
+    dask_address: Any = None,
     progress: bool = True,
     on_batch: Callable[[int], None] | None = None,
     force: bool = False,
 ) -> Path:
     """Run every point not yet in ``out/results.csv``; returns the results path. ``workers``:
-    threads per batch (0: all cores). ``force``: replace the results of another sweep in
-    ``out`` (without it they are refused). ``on_batch``: called with the number of finished
-    batches (a hook for tests)."""
-    if not 0 <= workers <= MAX_WORKERS:
-        raise ScenarioError(
-            f"--workers: must be in [0, {MAX_WORKERS}] (0: all cores), got {workers}"
-        )
-    client = _connect(dask_address) if dask_address is not None else None
+    threads per batch (0: all cores); ``dask_address``: a scheduler's address (connected and
+    closed here) or a client already connected (left open). ``force``: replace the results of
+    another sweep in ``out`` (without it they are refused). ``on_batch``: called with the
+    number of finished batches (a hook for tests)."""
+    check_workers(workers)
+    own = isinstance(dask_address, str)  # an address: this call connects, and closes
+    client = _connect(dask_address) if own else dask_address
     try:
         try:
             out.mkdir(parents=True, exist_ok=True)
@@ -926,7 +931,7 @@ def run_sweep(
         finally:
             results.close()
     finally:
-        if client is not None:
+        if own:
             client.close()
     return results.path
 
@@ -1017,6 +1022,17 @@ def zwidth(
     return sorted(best.items())
 
 
+def stable_up_to(points: Iterable[tuple[float, bool]]) -> float | None:
+    """The largest K of ``(K, ok)`` points, in increasing K, up to which every point is ok (a
+    notch ends it: a stable K above an unstable one does not count); None if the first is not."""
+    best = None
+    for k, ok in points:
+        if not ok:
+            break
+        best = k
+    return best
+
+
 def linear_boundary(
     base: Scenario, dampings: list[float], axis: int, n: int = 60
 ) -> list[tuple[float, float]]:
@@ -1082,7 +1098,7 @@ def sweep_command(
     path: str,
     out: str | None,
     workers: int,
-    dask: str | None,
+    dask: Any,
     progress: bool = True,
     overrides: Iterable[str] = (),
     force: bool = False,

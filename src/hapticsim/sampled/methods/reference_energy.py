@@ -38,13 +38,12 @@ scenario), a deviation while it binds. Registered as ``reference_energy`` (setti
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
-from ...settings import F, key, section
+from ...settings import F, section
 from ...vec import Vec, add, dot, scale
-from ..passivity import pc_force, saturate
+from ..passivity import damping_gain, max_damping_key, pc_force, saturate
 from . import EngineMethod, register
 from .device_info import DeviceInfo
 
@@ -55,14 +54,7 @@ StoredEnergy = Callable[[Vec], Any]
 class ReferenceEnergySettings:
     """The PO/PC with reference energy following (methods.reference_energy)."""
 
-    max_damping: F | None = key(
-        300.0,
-        "N·s/m",
-        "cap on the PC's damping |f_PC| T/|Δx|, or null for eq. (9) uncapped; the default is "
-        "the seed PC's cap on the shipped scenario",
-        ge=1e-6,
-        le=1e5,
-    )
+    max_damping: F | None = max_damping_key()
 
 
 class ReferenceEnergyPO:
@@ -83,9 +75,7 @@ class ReferenceEnergyPO:
         self.settings = settings
         self._limit = force_limit
         self._stored = stored_energy
-        self._max_gain = (
-            math.inf if settings.max_damping is None else settings.max_damping / sample_period
-        )
+        self._max_gain = damping_gain(settings.max_damping, sample_period)
         self.reset((0.0, 0.0, 0.0))
 
     def reset(self, like: Vec) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from ...vec import Vec, add, scale
-from ..passivity import PC_VARIANTS, pc_force, saturate
+from ..passivity import PC_VARIANTS, damping_gain, pc_force, saturate
 from . import Method, MethodContext, register
 
 
@@ -30,7 +30,7 @@ class SeedPC(Method):
         self._trigger = PC_VARIANTS[self.name]
         self._ledger = context.ledger
         self._limit = pc.force_limit
-        self._max_gain = math.inf if pc.max_damping is None else pc.max_damping / pc.sample_period
+        self._max_gain = damping_gain(pc.max_damping, pc.sample_period)
         self._max_force = math.inf if pc.max_force is None else pc.max_force
 
     def step(self, dx: Vec, f2: Vec) -> tuple[tuple, tuple]:

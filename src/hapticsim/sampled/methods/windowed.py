@@ -54,14 +54,13 @@ port actually held (the ledger's, a link's held force where the device reports o
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ...settings import F, Int, key, section
 from ...vec import Vec, add, dot, scale
-from ..passivity import pc_force, saturate
+from ..passivity import damping_gain, max_damping_key, pc_force, saturate
 from . import EngineMethod, register
 from .device_info import DeviceInfo
 
@@ -78,15 +77,7 @@ class WindowedSettings:
         ge=1,
         le=100_000,
     )
-    max_damping: F | None = key(
-        300.0,
-        "N·s/m",
-        "cap on the PC's damping |f_PC| T/|Δx|, or null for eq. (9) uncapped (a cap is a "
-        "deviation: while it binds the PC dissipates less than the deficit); the default is the "
-        "seed PC's cap on the shipped scenario",
-        ge=1e-6,
-        le=1e5,
-    )
+    max_damping: F | None = max_damping_key()
 
 
 class WindowedPO:
@@ -104,9 +95,7 @@ class WindowedPO:
     ) -> None:
         self.settings = settings
         self._limit = force_limit
-        self._max_gain = (
-            math.inf if settings.max_damping is None else settings.max_damping / sample_period
-        )
+        self._max_gain = damping_gain(settings.max_damping, sample_period)
         self.reset((0.0, 0.0, 0.0))
 
     def reset(self, like: Vec) -> None:
