@@ -57,6 +57,7 @@ def test_pd_coupling_laws(architecture):
     xm, xs = np.array([0.0, 0.0, -0.002]), np.array([0.0, 0.0, 0.001])
     # slave: Kp (x_m - x_s) + Kd (v_m - v_s), v from the packet and its own backward difference
     tau_s, back = s.step(xs, (xm, np.array([0.0, 0.0, -0.1])))
+    tau_s = np.asarray(tau_s)  # the sides' vectors are triples of floats
     v_s = xs / T
     assert tau_s == pytest.approx(2000.0 * (xm - xs) + 20.0 * (np.array([0, 0, -0.1]) - v_s))
     tau_m, _ = m.step(xm, back)
@@ -71,7 +72,7 @@ def test_wave_port_is_lossless():
     port = wave_module.Port(80.0, None, 0.0)
     for _ in range(100):
         v, w = rng.normal(size=3), rng.normal(size=3)
-        tau, u = port.step(np.zeros(3), v, w, np.zeros(3))
+        tau, u = map(np.asarray, port.step(np.zeros(3), v, w, np.zeros(3)))
         assert float(-tau @ v) == pytest.approx(0.5 * float(u @ u - w @ w), rel=1e-12)
 
 
@@ -156,7 +157,7 @@ def _free_remote(b: float, delay: float, f_hz: float, amplitude=0.01, seconds=12
         tm, out = master.step(np.array([0.0, 0.0, x[k]]), ch.backward.receive(k))
         ch.forward.send(out)
         pkt = ch.forward.receive(k)
-        w = np.zeros(3) if pkt is None else pkt[1]
+        w = np.zeros(3) if pkt is None else np.asarray(pkt[1])
         xs = xs + T * math.sqrt(2.0 / b) * w
         ts, back = slave.step(xs, pkt)
         ch.backward.send(back)
@@ -211,7 +212,7 @@ def test_tdpa_observer_books_as_the_library_while_the_pc_is_idle():
         assert ours.E_in == pytest.approx(lib.E_in, rel=1e-12, abs=1e-15)
         assert ours.E_out == pytest.approx(lib.E_out, rel=1e-12, abs=1e-15)
         assert W == pytest.approx(lib.E_PC, rel=1e-12)
-        tau_prev = ours.control(rng.normal(0, 5.0, 3), dx)
+        tau_prev = np.asarray(ours.control(rng.normal(0, 5.0, 3), dx))
 
 
 def test_tdpa_pc_applies_the_library_damper():
@@ -223,7 +224,7 @@ def test_tdpa_pc_applies_the_library_damper():
     ours.W = -4e-4
     lib.E_PC, lib.passive, lib.n2 = -4e-4, False, float((dx / T) @ (dx / T))
     tau_c = np.array([1.0, -2.0, 0.5])
-    tau = ours.control(tau_c, dx)
+    tau = np.asarray(ours.control(tau_c, dx))
     effort = lib.controller(dx / T, -tau_c, T)
     assert -tau == pytest.approx(effort, rel=1e-12)
     # the damper dissipates the deficit over a sample at the same velocity

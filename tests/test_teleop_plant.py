@@ -95,15 +95,75 @@ def test_the_hands_force_on_the_master_balances_the_motor_at_rest(frictionless):
     assert np.all(np.isfinite(p.truth.x_m))
 
 
-def test_the_per_sample_trapezoid_sums_equal_the_step_by_step_ones():
-    """The plant books each sample's energies over its physics steps in one batched matmul;
-    it must give the very floats the step-by-step ``(f0 + f1) @ (x1 - x0)`` gives (the shipped
-    runs stayed bit-identical through that change)."""
-    from hapticsim.continuous.teleop_plant import _dots
+def test_the_energies_are_the_trapezoid_rule_over_the_physics_steps(frictionless):
+    """E_hand and E_env grow each sample by the trapezoid rule over its physics steps, here
+    recomputed apart with numpy: a probe replays each sample of both models from the plant's
+    saved state (10 steps a sample, 3-D commands so every axis carries power, the slave pressed
+    into the wall), reads each step's states, forms the grasp's force from the tendons' k and b
+    and the wall's as -J^T f over the contact rows, and sums. The probe's end state must be the
+    plant's, bit for bit (the same MuJoCo calls)."""
+    import mujoco
 
-    rng = np.random.default_rng(4)
-    for _ in range(200):
-        F = rng.normal(0, 10, (11, 3)) * rng.uniform(1e-3, 1e3)
-        X = np.cumsum(rng.normal(0, 1e-5, (11, 3)), axis=0)
-        one_by_one = [float((F[i] + F[i + 1]) @ (X[i + 1] - X[i])) for i in range(10)]
-        assert [float(w) for w in _dots(F, X)] == one_by_one
+    raw = {
+        "name": "tp",
+        "system": "teleoperation",
+        "duration": 1.0,
+        "physics": {"steps_per_sample": 10, "refine_steps": 0},
+        "teleop": {"slave_model": str(frictionless), "remote": {"position": -0.0002}},
+    }
+    p = TeleopPlant(scenario_from_dict(raw))
+    pm = p.master
+    models = (pm.model, p.slave_model)
+    datas = (pm.data, p.slave_data)
+    probes = [mujoco.MjData(m) for m in models]
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    saved = [np.empty(mujoco.mj_stateSize(m, spec)) for m in models]
+    lay = pm.layout
+    grasp = list(lay.grasp)
+    k1, b1 = pm.model.tendon_stiffness[grasp], pm.model.tendon_damping[grasp]
+    mq, mv, hq, hv = (list(a) for a in (lay.dev_qadr, lay.dev_vadr, lay.hand_qadr, lay.hand_vadr))
+    sq = [p.slave_model.jnt_qposadr[p.slave_model.joint(a).id] for a in "xyz"]
+    sv = [p.slave_model.jnt_dofadr[p.slave_model.joint(a).id] for a in "xyz"]
+    contact = mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS
+    rng = np.random.default_rng(2)
+    checked = 0
+    # each sample's first row is the last one's end (a second mj_forward at a restored state
+    # need not give the same contact force: the solver's warm start is not the state's)
+    ends = [(np.array(p.truth.F_hand), np.array(p.truth.x_m))]
+    ends.append((np.array(p.truth.F_env), np.array(p.truth.x_s)))
+    for _ in range(300):
+        tm = tuple(rng.normal(0.0, 2.0, 3))
+        ts = (*rng.normal(0.0, 1.0, 2), -8.0 + rng.normal(0.0, 1.0))
+        p.apply((tm, ts))
+        for m, d, sv_ in zip(models, datas, saved, strict=True):
+            mujoco.mj_getState(m, d, sv_, spec)
+        e0 = (p.truth.E_hand, p.truth.E_env)
+        assert p.advance() is None
+        work = []
+        for i, (m, d, q) in enumerate(zip(models, datas, probes, strict=True)):
+            mujoco.mj_setState(m, q, saved[i], spec)
+            q.ctrl[:] = d.ctrl  # the arm's set-point velocity the plant applied this sample
+            per_step = [ends[i]]
+            for _ in range(10):
+                mujoco.mj_step(m, q)
+                if i == 0:
+                    x = q.qpos[mq].copy()
+                    f = k1 * (q.qpos[hq] - x) + b1 * (q.qvel[hv] - q.qvel[mv])
+                else:
+                    x = q.qpos[sq].copy()
+                    f = np.zeros(3)
+                    if x[2] <= -0.0002:  # on the wall: its contact at this state
+                        mujoco.mj_forward(m, q)
+                        on = q.efc_type == contact
+                        f = -(q.efc_J.reshape(-1, m.nv)[on].T @ q.efc_force[on])[sv]
+                per_step.append((f, x))
+            ends[i] = per_step[-1]
+            F = np.array([a for a, _ in per_step])
+            X = np.array([b for _, b in per_step])
+            work.append(0.5 * np.sum(np.einsum("ij,ij->i", F[:-1] + F[1:], np.diff(X, axis=0))))
+            assert q.qpos.tolist() == d.qpos.tolist() and q.qvel.tolist() == d.qvel.tolist()
+        de = (p.truth.E_hand - e0[0], p.truth.E_env - e0[1])
+        assert de[0] == pytest.approx(work[0], rel=1e-12, abs=1e-18)
+        assert de[1] == pytest.approx(work[1], rel=1e-12, abs=1e-18)
+        checked += work[1] != 0.0
+    assert checked > 200  # the slave was in contact, the wall's work booked

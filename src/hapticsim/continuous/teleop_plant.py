@@ -45,6 +45,7 @@ the physics steps of the pass that is kept, exactly as over fixed steps.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -52,11 +53,13 @@ import numpy as np
 
 from ..sampled.encoder import Encoder
 from ..scenario import Scenario
+from ..vec import add, dot, sub
 from .events import STATE, EventDetector, refined_scenario
 from .plant import Plant
 from .teleop_model import build_slave
 
 _CONTACT = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+_ZERO = (0.0, 0.0, 0.0)
 
 
 class TeleopTruth(NamedTuple):
@@ -89,12 +92,6 @@ def _joint_adr(m: mujoco.MjModel, prefix: str = "") -> tuple[list[int], list[int
     return [int(m.jnt_qposadr[i]) for i in ids], [int(m.jnt_dofadr[i]) for i in ids]
 
 
-def _dots(F: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Per physics step of a sample, ``(F[i] + F[i+1]) . (X[i+1] - X[i])`` for rows i of (n+1, 3)
-    forces [N] and positions [m]: the trapezoid rule's work over each step times 2 [J]."""
-    return np.matmul((F[:-1] + F[1:])[:, None, :], (X[1:] - X[:-1])[:, :, None])[:, 0, 0]
-
-
 class TeleopPlant:
     """Master and slave stepped together, one sample at a time (the plant interface of
     :mod:`hapticsim.loop`): ``read_encoders() -> (master's counts, slave's counts)``,
@@ -113,8 +110,8 @@ class TeleopPlant:
         self._mq, self._mv = list(lay.dev_qadr), list(lay.dev_vadr)
         self._hq, self._hv = list(lay.hand_qadr), list(lay.hand_vadr)
         mm = self.master.model
-        self._k1 = mm.tendon_stiffness[list(lay.grasp)].copy() if lay.grasp else np.zeros(3)
-        self._b1 = mm.tendon_damping[list(lay.grasp)].copy() if lay.grasp else np.zeros(3)
+        self._k1 = mm.tendon_stiffness[list(lay.grasp)].tolist() if lay.grasp else [0.0] * 3
+        self._b1 = mm.tendon_damping[list(lay.grasp)].tolist() if lay.grasp else [0.0] * 3
         self._sq, self._sv = _joint_adr(self.slave_model)
         self._smotor = [self.slave_model.actuator(f"motor_{a}").id for a in "xyz"]
         self._limit = s.device.workspace
@@ -137,27 +134,16 @@ class TeleopPlant:
         mujoco.mj_resetData(m, d)
         mujoco.mj_forward(m, d)
         self._k = 0
-        self._tm = self._ts = np.zeros(3)
-        self._energy = np.zeros(4)
+        self._tm = self._ts = (0.0, 0.0, 0.0)
+        self._energy = [0.0, 0.0, 0.0, 0.0]
         dm = self.master.data
         self._views = (dm.qpos, dm.qvel, self.slave_data.qpos)
-        nq, nv = self.master.model.nq, self.master.model.nv
-        # the per-step rows of a pass: the coarse one's and (refining) the refined one's
-        self._rows = {
-            n: (
-                np.empty((n + 1, nq)),
-                np.empty((n + 1, nv)),
-                np.empty((n + 1, 3)),
-                np.empty((n + 1, 3)),
-            )
-            for n in {self.steps, self.refine or self.steps}
-        }
         wall = self.scenario.teleop.remote
-        self._above = wall.position if wall.type == "wall" else -np.inf
-        self._fh = self._hand_force()
-        xs = self.slave_data.qpos[self._sq]
-        touching = not xs[2] > self._above
-        self._fe = self._env_force() if touching else np.zeros(3)
+        self._above = wall.position if wall.type == "wall" else -math.inf
+        self._xm, self._fh = self._master_now()
+        self._xs = self._slave_x()
+        touching = not self._xs[2] > self._above
+        self._fe = self._env_force() if touching else _ZERO
         self.truth = self._truth()
         self.refined = [0, 0]  # samples redone since the reset: master's, slave's
         self.redone_at: tuple[list[int], list[int]] = ([], [])  # their indices k ([t_k, t_k+1))
@@ -165,48 +151,55 @@ class TeleopPlant:
             mdet, sdet = self.detectors
             self._start = [mdet.state(dm, False), sdet.state(self.slave_data, touching)]
 
-    # --- instruments -------------------------------------------------------------------------
+    # --- instruments (floats: the per-step bookkeeping of a pass) ---------------------------
 
-    def _hand_force(self) -> np.ndarray:
-        """The grasp's force on the master's handle [N] (per axis k1 (y - x) + b1 (y' - x'))."""
-        d = self.master.data
-        if not self._hq:
-            return np.zeros(3)
-        return self._k1 * (d.qpos[self._hq] - d.qpos[self._mq]) + self._b1 * (
-            d.qvel[self._hv] - d.qvel[self._mv]
+    def _master_now(self) -> tuple[tuple, tuple]:
+        """The master handle's displacement [m] and the grasp's force on it [N] now (per axis
+        k1 (y - x) + b1 (y' - x'), the grasp's spring and damper; zero without a hand)."""
+        q = self._views[0].tolist()
+        mq = self._mq
+        x = (q[mq[0]], q[mq[1]], q[mq[2]])
+        hq = self._hq
+        if not hq:
+            return x, _ZERO
+        v = self._views[1].tolist()
+        k1, b1, hv, mv = self._k1, self._b1, self._hv, self._mv
+        f = (
+            k1[0] * (q[hq[0]] - x[0]) + b1[0] * (v[hv[0]] - v[mv[0]]),
+            k1[1] * (q[hq[1]] - x[1]) + b1[1] * (v[hv[1]] - v[mv[1]]),
+            k1[2] * (q[hq[2]] - x[2]) + b1[2] * (v[hv[2]] - v[mv[2]]),
         )
+        return x, f
 
-    def _env_force(self) -> np.ndarray:
+    def _slave_x(self) -> tuple:
+        """The slave handle's displacement [m] now."""
+        q = self._views[2].tolist()
+        a, b, c = self._sq
+        return (q[a], q[b], q[c])
+
+    def _env_force(self) -> tuple:
         """The tool's force on the environment [N]: minus the wall's contact force on the
         slave's joints (J^T f over the contact rows), at the current state. One contact row
         (the tool's sphere on the face) is J f, the same single rounding as J^T f."""
         d = self.slave_data
-        rows = np.flatnonzero(d.efc_type == _CONTACT)  # sized by the data's nefc
-        if rows.size == 0:
-            return np.zeros(3)
+        rows = [i for i, t in enumerate(d.efc_type.tolist()) if t == _CONTACT]
+        if not rows:
+            return _ZERO
         nv = self.slave_model.nv
-        if rows.size == 1:
-            r = int(rows[0])
-            return -(d.efc_J[r * nv : (r + 1) * nv] * d.efc_force[r])[self._sv]
-        J = d.efc_J.reshape(-1, nv)[rows]
-        q = J.T @ d.efc_force[rows]
-        return -q[self._sv]
+        if len(rows) == 1:
+            r = rows[0]
+            f = d.efc_force.item(r)
+            J = d.efc_J[r * nv : (r + 1) * nv].tolist()
+            return tuple(-(J[a] * f) for a in self._sv)
+        Jm = d.efc_J.reshape(-1, nv)[rows]
+        q = (Jm.T @ d.efc_force[rows]).tolist()
+        return tuple(-q[a] for a in self._sv)
 
     def _truth(self) -> TeleopTruth:
-        """The truth at the current state, from the forces :meth:`advance` (or
-        :meth:`reset`) last computed at it (``_fh``, ``_fe``: zero while the tool is clear)."""
-        dm, ds = self.master.data, self.slave_data
+        """The truth at the current state, from what :meth:`advance` (or :meth:`reset`) last
+        computed at it (``_fe`` is zero while the tool is clear)."""
         e = self._energy
-        return TeleopTruth(
-            tuple(dm.qpos[self._mq]),
-            tuple(ds.qpos[self._sq]),
-            tuple(self._fh),
-            tuple(self._fe),
-            float(e[0]),
-            float(e[1]),
-            float(e[2]),
-            float(e[3]),
-        )
+        return TeleopTruth(self._xm, self._xs, self._fh, self._fe, e[0], e[1], e[2], e[3])
 
     # --- the devices' boundaries -------------------------------------------------------------
 
@@ -219,91 +212,83 @@ class TeleopPlant:
     def apply(self, command: tuple) -> None:
         tm, ts = command
         self.master.apply(tm)
-        self._tm = np.asarray(tm, dtype=float)
-        self._ts = np.asarray(ts, dtype=float)
-        self.slave_data.ctrl[self._smotor] = self._ts
+        self._tm = (float(tm[0]), float(tm[1]), float(tm[2]))
+        self._ts = ts = (float(ts[0]), float(ts[1]), float(ts[2]))
+        ctrl, (a, b, c) = self.slave_data.ctrl, self._smotor
+        ctrl[a], ctrl[b], ctrl[c] = ts
 
-    def _master_pass(self, m: mujoco.MjModel, n: int, track: bool) -> bool:
-        """``n`` physics steps of the master on model ``m``, its states after each kept in
-        the rows of ``n``; with ``track``, whether its event state after a step differed from
-        the sample's start (then it stops tracking; :mod:`.events`)."""
+    def _master_pass(self, m: mujoco.MjModel, n: int, track: bool) -> tuple | None:
+        """``n`` physics steps of the master on model ``m``: ``(x, F_hand, 2 E_hand)`` at the
+        end (the work of the grasp over the pass by the trapezoid rule on each step's ends,
+        times 2); with ``track``, None as soon as a step ends in an event state different from
+        the sample's start's (:mod:`.events`: the pass is then redone, its sums unused)."""
         dm = self.master.data
-        Q, V = self._rows[n][:2]
-        qm, vm = self._views[:2]  # MuJoCo's arrays over the data's memory: no copy per access
-        Q[0], V[0] = qm, vm
         step = mujoco.mj_step
-        if not track:
-            for i in range(1, n + 1):
-                step(m, dm)
-                Q[i], V[i] = qm, vm
-            return False
-        state, start = self.detectors[0].state, self._start[0]
-        changed = False
-        for i in range(1, n + 1):
+        state, start = (self.detectors[0].state, self._start[0]) if track else (None, None)
+        x0, f0 = self._xm, self._fh
+        w = 0.0
+        for _ in range(n):
             step(m, dm)
-            Q[i], V[i] = qm, vm
-            if not changed:
-                changed = state(dm, False) != start
-        return changed
+            if track and state(dm, False) != start:
+                return None
+            x1, f1 = self._master_now()
+            w += dot(add(f0, f1), sub(x1, x0))
+            x0, f0 = x1, f1
+        return x0, f0, w
 
-    def _slave_pass(self, m: mujoco.MjModel, n: int, track: bool) -> bool:
-        """``n`` physics steps of the slave on model ``m``, its positions and the
-        environment's force after each kept in the rows of ``n`` (whether the last ended in
-        contact in ``_touching``); with ``track``, whether its event state after a step
-        differed from the sample's start."""
+    def _slave_pass(self, m: mujoco.MjModel, n: int, track: bool) -> tuple | None:
+        """``n`` physics steps of the slave on model ``m``: ``(x, F_env, 2 E_env, touching)``
+        at the end, as :meth:`_master_pass` (the contact evaluated, ``mj_forward``, after each
+        step that ends at or below the wall's face: the force there, and the contact rows the
+        detector reads)."""
         ds = self.slave_data
-        Xs, Fe = self._rows[n][2:]
-        qs, sq = self._views[2], self._sq
-        Xs[0] = qs[sq]
-        # the force at the sample's start: the last physics step ran mj_forward at this state
-        # whenever it was in contact
-        Fe[0] = self._fe
         above = self._above
-        sz = sq[2]
-        step, forward, env = mujoco.mj_step, mujoco.mj_forward, self._env_force
-        state = self.detectors[1].state if track else None
-        start = self._start[1] if track else None
-        changed = touching = False
-        for i in range(1, n + 1):
+        step, forward = mujoco.mj_step, mujoco.mj_forward
+        state, start = (self.detectors[1].state, self._start[1]) if track else (None, None)
+        x0, f0 = self._xs, self._fe
+        w = 0.0
+        touching = False
+        for _ in range(n):
             step(m, ds)
-            Xs[i] = qs[sq]
-            touching = not qs[sz] > above  # clear of the wall's (horizontal) face, or not
+            x1 = self._slave_x()
+            touching = not x1[2] > above  # clear of the wall's (horizontal) face, or not
             if touching:
                 forward(m, ds)  # the contact force at the new state
-                Fe[i] = env()
+                f1 = self._env_force()
             else:
-                Fe[i] = 0.0
-            if track and not changed:
-                changed = state(ds, touching) != start
-        self._touching = touching
-        return changed
+                f1 = _ZERO
+            if track and state(ds, touching) != start:
+                return None
+            w += dot(add(f0, f1), sub(x1, x0))
+            x0, f0 = x1, f1
+        return x0, f0, w, touching
 
-    def _refined(self, which: int, m: mujoco.MjModel, d: mujoco.MjData, run) -> int:
+    def _refined(self, which: int, m: mujoco.MjModel, d: mujoco.MjData, run) -> tuple:
         """One device's sample by event-refined stepping: the coarse pass (``run(model, n,
-        track)`` returns whether it held an event); if it did, back to the saved state and
-        redone on the refined model. Returns the steps of the pass kept."""
+        track)``, None if it held an event); if it held one, back to the saved state and redone
+        on the refined model. Returns the kept pass's result."""
         saved = self._saved[which]
         mujoco.mj_getState(m, d, saved, STATE)
-        if not run(m, self.steps, True):
-            return self.steps  # no event: the start's state is the end's
+        out = run(m, self.steps, True)
+        if out is not None:
+            return out  # no event: the start's state is the end's
         mujoco.mj_setState(m, d, saved, STATE)
-        run(self.fine_models[which], self.refine, False)
+        out = run(self.fine_models[which], self.refine, False)
         self.refined[which] += 1
         self.redone_at[which].append(self._k - 1)  # advance() counted this sample already
-        touching = self._touching if which else False
+        touching = out[3] if which else False
         self._start[which] = self.detectors[which].state(d, touching)
-        return self.refine
+        return out
 
     def advance(self) -> str | None:
         """One sample of both devices, physics step by physics step (the energies).
 
         The two models share nothing within a sample (each holds its command), so the master
         takes its physics steps, then the slave takes its: the same MuJoCo calls on the same
-        data as stepping them in turn. The per-step states are kept in preallocated rows and
-        the hand's force and both trapezoid sums are computed once a sample over them, with
-        the same elementwise operations and the same dot product (numpy's batched matmul of
-        3-vectors is bit-identical to ``@`` on each row) as step by step. Refining, each
-        device's pass may be redone (module docstring); the sums run over the pass kept."""
+        data as stepping them in turn. Each pass books its energies step by step in floats
+        (the trapezoid rule, each dot product summed x, y, z in order: the same floats on every
+        machine); refining, each device's pass may be redone (module docstring) and the sums
+        of the pass kept are booked."""
         pm = self.master
         mm, dm = pm.model, pm.data
         ms, ds = self.slave_model, self.slave_data
@@ -313,40 +298,26 @@ class TeleopPlant:
                 dm.ctrl[a] = v[i]
         self._k += 1
         if self.refine:
-            n = self._refined(0, mm, dm, self._master_pass)
-            ns = self._refined(1, ms, ds, self._slave_pass)
+            xm, fh, wh = self._refined(0, mm, dm, self._master_pass)
+            xs, fe, we, _ = self._refined(1, ms, ds, self._slave_pass)
         else:
-            n = ns = self.steps
-            self._master_pass(mm, n, False)
-            self._slave_pass(ms, ns, False)
-        Q, V = self._rows[n][:2]
-        Xs, Fe = self._rows[ns][2:]
-        Xm = Q[:, self._mq]
-        if self._hq:  # per step as _hand_force
-            Fh = self._k1 * (Q[:, self._hq] - Xm) + self._b1 * (V[:, self._hv] - V[:, self._mv])
-        else:
-            Fh = np.zeros_like(Xm)
-        e_hand = e_env = 0.0
-        for w in _dots(Fh, Xm):
-            e_hand += 0.5 * float(w)
-        for w in _dots(Fe, Xs):
-            e_env += 0.5 * float(w)
-        xm, xs, xm0, xs0 = Xm[n], Xs[ns].copy(), Xm[0], Xs[0]
-        self._fh, self._fe = Fh[n], Fe[ns].copy()
+            xm, fh, wh = self._master_pass(mm, self.steps, False)
+            xs, fe, we, _ = self._slave_pass(ms, self.steps, False)
         e = self._energy
-        e[0] += e_hand
-        e[1] += e_env
-        e[2] -= float(self._tm @ (xm - xm0))
-        e[3] -= float(self._ts @ (xs - xs0))
+        e[0] += 0.5 * wh
+        e[1] += 0.5 * we
+        e[2] -= dot(self._tm, sub(xm, self._xm))
+        e[3] -= dot(self._ts, sub(xs, self._xs))
+        self._xm, self._fh, self._xs, self._fe = xm, fh, xs, fe
         # keep the master Plant's own truth current (its encoders read it)
-        pm.truth = type(pm.truth)(tuple(xm), pm.truth.energy, pm.truth.energy_min)
+        pm.truth = type(pm.truth)(xm, pm.truth.energy, pm.truth.energy_min)
         self.truth = self._truth()
-        t = dm.time
         lim = self._limit
         for name, x in (("master", xm), ("slave", xs)):
-            if np.abs(x).max() < lim:  # False for a NaN too: then say which
+            if max(abs(x[0]), abs(x[1]), abs(x[2])) < lim:  # False for a NaN too: say which
                 continue
-            if not np.all(np.isfinite(x)):
+            t = dm.time
+            if not all(math.isfinite(c) for c in x):
                 return f"the {name}'s state became non-finite at t = {t:.4f} s"
             return f"the {name}'s handle left the workspace (|x| > {lim:g} m) at t = {t:.4f} s"
         return None

@@ -7,9 +7,12 @@ A method is one module of this package with a class decorated :func:`register`: 
 ``description``, ``Settings`` (None or a :func:`hapticsim.settings.section`; scenario keys
 ``teleop.methods.<name>.<key>``) and two classes, ``Master`` and ``Slave`` (subclasses of
 :class:`Side`), one a computer, which share no state: what one knows of the other is the packets
-it received. A side's ``step(x, packet)`` takes its sampled position x(k) [m] (a (3,) array) and
-the newest packet arrived (None before the first) and returns the motor force [N] to hold over
-[t_k, t_k+1) (saturated with :meth:`Side.saturate`) and the packet to send. A variant of a
+it received. A side's ``step(x, packet)`` takes its sampled position x(k) [m] (a 3-vector of
+:mod:`hapticsim.vec`: a triple of floats) and the newest packet arrived (None before the first)
+and returns the motor force [N] to hold over [t_k, t_k+1) (a triple, saturated with
+:meth:`Side.saturate`) and the packet to send. Vectors are triples, as on the haptic side (a
+sample's arithmetic on floats costs a tenth of the same on (3,) arrays; each dot product is
+summed x, y, z in order, the same floats on every machine). A variant of a
 published method (one change, named by it: ``tdpa_capped``, ``wave_filtered``) is registered in
 its method's module, sharing its sides (a module importing another method's module at import
 time would recurse through the registry's discovery).
@@ -35,11 +38,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import numpy as np
-
+from ...vec import Vec, dot, sub
 from ..encoder import Encoder
 from ..registry import Registry
 from .channel import Channel
+
+ZERO = (0.0, 0.0, 0.0)
 
 NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
@@ -78,26 +82,41 @@ class Side:
         self.T = ctx.T
         self.settings = ctx.settings
 
-    def reset(self, x0: np.ndarray) -> None:
+    def reset(self, x0: Vec) -> None:
         """Power-up at the first reading ``x0`` [m] (so the first displacement is 0)."""
-        self.x = x0.copy()
+        self.x = triple(x0)
 
-    def velocity(self, x: np.ndarray) -> np.ndarray:
+    def velocity(self, x: Vec) -> tuple:
         """The backward difference (x(k) - x(k-1)) / T [m/s]; remembers x(k)."""
-        v = (x - self.x) / self.T
-        self.x = x.copy()
+        T, p = self.T, self.x
+        v = ((x[0] - p[0]) / T, (x[1] - p[1]) / T, (x[2] - p[2]) / T)
+        self.x = triple(x)
         return v
 
-    def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """``tau`` [N] clipped at the motor limit (np.clip's values, without its wrapper)."""
-        lim = self.ctx.force_limit
-        return np.minimum(np.maximum(tau, -lim), lim)
+    def saturate(self, tau: Vec) -> tuple:
+        """``tau`` [N] clipped at the motor limit."""
+        return clip(tau, self.ctx.force_limit)
 
-    def step(self, x: np.ndarray, packet: Any) -> tuple[np.ndarray, Any]:  # pragma: no cover
+    def step(self, x: Vec, packet: Any) -> tuple[tuple, Any]:  # pragma: no cover
         raise NotImplementedError
 
     def observed(self) -> dict[str, float]:
-        return {name: float(getattr(self, name)) for name in self.observers}
+        return dict(zip(self.observers, self.observed_values(), strict=True))
+
+    def observed_values(self) -> list[float]:
+        """The observers' values after the last step, in the order of ``observers``."""
+        return [float(getattr(self, name)) for name in self.observers]
+
+
+def triple(x: Vec) -> tuple:
+    """A 3-vector as a triple of floats (what a side keeps: immutable, no copy needed)."""
+    return (float(x[0]), float(x[1]), float(x[2]))
+
+
+def clip(tau: Vec, lim: float) -> tuple:
+    """``tau`` [N] clipped per axis to [-lim, lim] (np.clip's values; a NaN stays NaN)."""
+    lo = -lim
+    return tuple(lim if t > lim else lo if t < lo else t for t in (tau[0], tau[1], tau[2]))
 
 
 class TeleopMethod:
@@ -183,8 +202,8 @@ class TeleopComputer:
         self.observers = (*mo, *so)
         self.columns = {**COLUMNS, **{n: () for n in self.observers}}
 
-    def _pos(self, enc: Encoder, counts: Any) -> np.ndarray:
-        return np.array(enc.position(counts), dtype=float)
+    def _pos(self, enc: Encoder, counts: Any) -> tuple:
+        return triple(enc.position(counts))
 
     def reset(self, counts: Any) -> None:
         xm, xs = self._pos(self.enc_m, counts[0]), self._pos(self.enc_s, counts[1])
@@ -192,23 +211,22 @@ class TeleopComputer:
         self.slave.reset(xs)
         self._k = 0
         self._xm, self._xs = xm, xs
-        self._tm = self._ts = np.zeros(3)
+        self._tm = self._ts = ZERO
         self._Wm = self._Ws = 0.0
 
     def step(self, counts: Any, held: Any = None) -> tuple[tuple, tuple]:
         k = self._k
         xm, xs = self._pos(self.enc_m, counts[0]), self._pos(self.enc_s, counts[1])
         # the sampled energy into the network at each motor over the last sample (eq. 8)
-        self._Wm -= float(self._tm @ (xm - self._xm))
-        self._Ws -= float(self._ts @ (xs - self._xs))
-        ch = self.channel
-        tm, out_m = self.master.step(xm, ch.backward.receive(k))
-        ch.forward.send(out_m)
-        ts, out_s = self.slave.step(xs, ch.forward.receive(k))
-        ch.backward.send(out_s)
+        self._Wm -= dot(self._tm, sub(xm, self._xm))
+        self._Ws -= dot(self._ts, sub(xs, self._xs))
+        fwd, bwd = self.channel.forward, self.channel.backward
+        tm, out_m = self.master.step(xm, bwd.receive(k))
+        fwd.send(out_m)
+        ts, out_s = self.slave.step(xs, fwd.receive(k))
+        bwd.send(out_s)
         self._xm, self._xs, self._tm, self._ts = xm, xs, tm, ts
         self._k = k + 1
-        seen = {**self.master.observed(), **self.slave.observed()}
         row = (
             xm,
             xs,
@@ -216,8 +234,9 @@ class TeleopComputer:
             ts,
             self._Wm,
             self._Ws,
-            ch.forward.age(k),
-            ch.backward.age(k),
-            *(seen[n] for n in self.observers),
+            fwd.age(k),
+            bwd.age(k),
+            *self.master.observed_values(),
+            *self.slave.observed_values(),
         )
-        return (tuple(tm), tuple(ts)), row
+        return (tm, ts), row

@@ -167,16 +167,17 @@ class Link:
 
     def __post_init__(self) -> None:
         self._sent: list = []
+        self._latest = self.latest.tolist()  # ints: read once a sample
 
     def send(self, packet: Any) -> None:
         self._sent.append(packet)
 
     def receive(self, k: int) -> Any:
-        j = int(self.latest[k])
+        j = self._latest[k]
         return None if j < 0 else self._sent[j]
 
     def age(self, k: int) -> int:
-        j = int(self.latest[k])
+        j = self._latest[k]
         return -1 if j < 0 else k - j
 
 

@@ -83,10 +83,9 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import numpy as np
-
 from ...settings import F, key, section
-from . import Side, TeleopMethod, register
+from ...vec import Vec, dot, scale, sub
+from . import ZERO, Side, TeleopMethod, clip, register, triple
 from .none import Master as PDMaster
 from .none import Slave as PDSlave
 
@@ -145,13 +144,13 @@ class Tank:
 
     def reset(self) -> None:
         self.H = float(self.s.initial_level)
-        self.tau = np.zeros(3)
+        self.tau = ZERO
         self.last_seq = -1
         self.dissipated = 0.0
         self.sent = self.received = 0.0
 
-    def book(self, dx: np.ndarray) -> None:
-        self.H -= float(self.tau @ dx)
+    def book(self, dx: Vec) -> None:
+        self.H -= dot(self.tau, dx)
 
     def receive(self, seq: int, energy: float) -> None:
         if seq > self.last_seq:
@@ -165,16 +164,17 @@ class Tank:
         self.sent += e
         return e
 
-    def limit(self, tau_tl: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    def limit(self, tau_tl: Vec, dx: Vec) -> tuple:
         H = self.H
         if H <= 0.0:
-            tau = np.zeros(3)
+            tau = ZERO
         else:
-            q = abs(float(tau_tl @ dx))  # the work over the next sample at this velocity
-            tau = tau_tl * (H / q) if q > H else tau_tl
+            q = abs(dot(tau_tl, dx))  # the work over the next sample at this velocity
+            tau = scale(H / q, tau_tl) if q > H else tau_tl
         if self.tlc and H < self.s.desired_level:
-            tau = tau - self.s.tlc_gain * (self.s.desired_level - H) * (dx / self.T)
-        self.tau = np.minimum(np.maximum(tau, -self.limit_force), self.limit_force)  # as np.clip
+            g, T = self.s.tlc_gain * (self.s.desired_level - H), self.T
+            tau = tuple(tau[i] - g * (dx[i] / T) for i in (0, 1, 2))
+        self.tau = clip(tau, self.limit_force)
         return self.tau
 
 
@@ -191,7 +191,7 @@ class _TankSide(Side):
     def make_tank(self, ctx: Any) -> Any:
         return Tank(ctx.settings, ctx.T, ctx.force_limit, self.tlc)
 
-    def reset(self, x0: np.ndarray) -> None:
+    def reset(self, x0: Vec) -> None:
         super().reset(x0)
         self._inner.reset(x0)
         self.tank.reset()
@@ -201,9 +201,9 @@ class _TankSide(Side):
     def _publish(self) -> None:  # pragma: no cover
         raise NotImplementedError
 
-    def step(self, x: np.ndarray, packet: Any) -> tuple[np.ndarray, Any]:
-        dx = x - self.x
-        self.x = x.copy()
+    def step(self, x: Vec, packet: Any) -> tuple[tuple, Any]:
+        dx = sub(x, self.x)
+        self.x = triple(x)
         tank = self.tank
         tank.book(dx)
         inner = None
@@ -278,14 +278,15 @@ class SurplusTank(Tank):
             self.H = self.s.max_level
         return e
 
-    def limit(self, tau_d: np.ndarray, dx: np.ndarray) -> np.ndarray:
-        q = float(tau_d @ dx)
+    def limit(self, tau_d: Vec, dx: Vec) -> tuple:
+        q = dot(tau_d, dx)
         room = self.H - self.s.min_level
-        n2 = float(dx @ dx)
+        n2 = dot(dx, dx)
         tau = tau_d
         if q > room and n2 > 0.0:
-            tau = tau_d - (q - max(room, 0.0)) * dx / n2
-        self.tau = np.minimum(np.maximum(tau, -self.limit_force), self.limit_force)  # as np.clip
+            c = q - max(room, 0.0)
+            tau = tuple(tau_d[i] - c * dx[i] / n2 for i in (0, 1, 2))
+        self.tau = clip(tau, self.limit_force)
         return self.tau
 
 

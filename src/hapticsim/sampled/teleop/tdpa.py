@@ -64,10 +64,9 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import numpy as np
-
 from ...settings import DAMPING_MAX, F, key, section
-from . import Side, TeleopMethod, register
+from ...vec import Vec, dot, sub
+from . import ZERO, Side, TeleopMethod, clip, register, triple
 from .none import Master as PDMaster
 from .none import Slave as PDSlave
 
@@ -83,10 +82,10 @@ class Port:
 
     def reset(self) -> None:
         self.E_in = self.E_out = self.W = 0.0
-        self.tau = np.zeros(3)
+        self.tau = ZERO
 
-    def observe(self, dx: np.ndarray, E_in_remote: float) -> float:
-        p = -float(self.tau @ dx)
+    def observe(self, dx: Vec, E_in_remote: float) -> float:
+        p = -dot(self.tau, dx)
         if p > 0.0:
             self.E_in += p
         else:
@@ -94,15 +93,16 @@ class Port:
         self.W = E_in_remote - self.E_out
         return self.W
 
-    def control(self, tau_c: np.ndarray, dx: np.ndarray) -> np.ndarray:
-        n2 = float(dx @ dx)
+    def control(self, tau_c: Vec, dx: Vec) -> tuple:
+        n2 = dot(dx, dx)
         tau = tau_c
         if self.W < 0.0 and n2 > 0.0:
             alpha = -self.W * self.T / n2
             if self.cap is not None:
                 alpha = min(alpha, self.cap)
-            tau = tau_c - alpha * dx / self.T
-        self.tau = np.minimum(np.maximum(tau, -self.limit), self.limit)  # np.clip's values
+            T = self.T
+            tau = tuple(tau_c[i] - alpha * dx[i] / T for i in (0, 1, 2))
+        self.tau = clip(tau, self.limit)
         return self.tau
 
 
@@ -115,15 +115,15 @@ class _TdpaSide(Side):
         cap = getattr(ctx.settings, "max_damping", None)  # tdpa_capped's; tdpa has none
         self.port = Port(ctx.T, cap, ctx.force_limit)
 
-    def reset(self, x0: np.ndarray) -> None:
+    def reset(self, x0: Vec) -> None:
         super().reset(x0)
         self._inner.reset(x0)
         self.port.reset()
         self._publish()
 
-    def step(self, x: np.ndarray, packet: Any) -> tuple[np.ndarray, Any]:
-        dx = x - self.x
-        self.x = x.copy()
+    def step(self, x: Vec, packet: Any) -> tuple[tuple, Any]:
+        dx = sub(x, self.x)
+        self.x = triple(x)
         inner, remote = (None, 0.0) if packet is None else packet
         port = self.port
         port.observe(dx, remote)

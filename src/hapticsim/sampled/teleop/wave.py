@@ -57,10 +57,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from ...settings import DAMPING_MAX, F, key, section
-from . import Side, TeleopMethod, register
+from ...vec import Vec
+from . import ZERO, Side, TeleopMethod, register, triple
 
 IMPEDANCE = key(100.0, "N·s/m", "wave impedance b (assumed)", gt=0, le=DAMPING_MAX)
 DRIFT_GAIN = key(0.0, "1/s", "drift correction λ on the received wave; 0: none", ge=0, le=1e4)
@@ -92,27 +91,33 @@ class Port:
         self.reset()
 
     def reset(self) -> None:
-        self.w_prev = np.zeros(3)
-        self.w_f = np.zeros(3)
+        self.w_prev = ZERO
+        self.w_f = ZERO
 
-    def step(
-        self, x: np.ndarray, v: np.ndarray, w: np.ndarray, x_remote: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, x: Vec, v: Vec, w: Vec, x_remote: Vec) -> tuple[tuple, tuple]:
         d = self.delta
         if d is None:
-            wf = w.copy()
+            wf = triple(w)
         else:
-            wf = ((2.0 - d) * self.w_f + d * (w + self.w_prev)) / (2.0 + d)
-        self.w_prev = w
+            a, c, wf0, wp = 2.0 - d, 2.0 + d, self.w_f, self.w_prev
+            wf = tuple((a * wf0[i] + d * (w[i] + wp[i])) / c for i in (0, 1, 2))
+        self.w_prev = triple(w)
         if self.gain > 0.0:
-            e = x - x_remote
-            c = -self.root * self.gain * e
-            c = np.where(e * wf < 0.0, 0.0, c)
-            c = np.where(np.abs(c) > np.abs(wf), -wf, c)
-            wf = wf + c
+            g = -self.root * self.gain
+            out = []
+            for i in (0, 1, 2):
+                e = x[i] - x_remote[i]
+                c = g * e
+                if e * wf[i] < 0.0:
+                    c = 0.0
+                if abs(c) > abs(wf[i]):
+                    c = -wf[i]
+                out.append(wf[i] + c)
+            wf = tuple(out)
         self.w_f = wf
-        tau = self.root * wf - self.b * v
-        u = self.root * v - wf
+        r, b = self.root, self.b
+        tau = (r * wf[0] - b * v[0], r * wf[1] - b * v[1], r * wf[2] - b * v[2])
+        u = (r * v[0] - wf[0], r * v[1] - wf[1], r * v[2] - wf[2])
         return tau, u
 
 
@@ -122,16 +127,16 @@ class _WaveSide(Side):
         s = ctx.settings
         self.port = Port(s.impedance, s.filter_bandwidth, s.drift_gain)
 
-    def reset(self, x0: np.ndarray) -> None:
+    def reset(self, x0: Vec) -> None:
         super().reset(x0)
-        self.x0 = x0.copy()
+        self.x0 = self.x
         self.port.reset()
 
-    def step(self, x: np.ndarray, packet: Any) -> tuple[np.ndarray, Any]:
+    def step(self, x: Vec, packet: Any) -> tuple[tuple, Any]:
         v = self.velocity(x)
-        x_rem, w = (self.x0, np.zeros(3)) if packet is None else packet
-        tau, u = self.port.step(x, v, w, x_rem)
-        return self.saturate(tau), (x, u)
+        x_rem, w = (self.x0, ZERO) if packet is None else packet
+        tau, u = self.port.step(self.x, v, w, x_rem)
+        return self.saturate(tau), (self.x, u)
 
 
 class Master(_WaveSide):
