@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 from collections.abc import Callable, Iterable, Sequence
 from types import SimpleNamespace
 from typing import Any
@@ -164,6 +165,10 @@ def _closed_loop(
     batch = (plant.size,) if hasattr(plant, "size") else ()
     shapes = {**computer.columns, **plant.columns}
     out = {name: np.empty((K, *shape, *batch)) for name, shape in shapes.items()}
+    # One run's values are floats and triples: buffered a sample a tuple and written a chunk
+    # at a time (a tenth of the cost of writing each into its array every sample); a batch's
+    # are arrays, written in place.
+    rows = None if batch else _Rows([out[name] for name in shapes])
     mine = [out[name] for name in computer.columns]
     truth = [out[name] for name in plant.columns]
     computer.reset(plant.read_encoders())
@@ -172,10 +177,13 @@ def _closed_loop(
         if faults is not None:
             counts = faults.reading(k, counts)
         command, row = computer.step(counts, None if faults is None else faults.held(k))
-        for a, v in zip(mine, row, strict=True):
-            a[k] = v
-        for a, v in zip(truth, plant.truth, strict=True):
-            a[k] = v
+        if rows is not None:
+            rows.add(k, (*row, *plant.truth))
+        else:
+            for a, v in zip(mine, row, strict=True):
+                a[k] = v
+            for a, v in zip(truth, plant.truth, strict=True):
+                a[k] = v
         if k == K - 1:
             break
         if faults is not None:
@@ -183,12 +191,51 @@ def _closed_loop(
         plant.apply(command)
         stop = plant.advance()
         if stop is not None:
+            if rows is not None:
+                rows.flush()
             # Keep samples 0..k (the state after this advance is not one of them); copies,
             # so that the unused rest of the arrays is freed.
             return {name: a[: k + 1].copy() for name, a in out.items()}, k + 1, stop
         if k % _PROGRESS_EVERY == 0:
             bar.update(_PROGRESS_EVERY if k else 1)
+    if rows is not None:
+        rows.flush()
     return out, K, None
+
+
+class _Rows:
+    """A single run's per-sample values, one tuple a sample in the order of ``arrays``, written
+    into them every :attr:`CHUNK` samples (and at :meth:`flush`): the same floats as writing
+    each value into its row (a (3,) column from its triple, a scalar one from its number)."""
+
+    CHUNK = 512
+
+    def __init__(self, arrays: list[np.ndarray]):
+        self.arrays = arrays
+        self.rows: list[tuple] = []
+        self.k0 = 0
+
+    def add(self, k: int, row: tuple) -> None:
+        if not self.rows:
+            self.k0 = k
+        self.rows.append(row)
+        if len(self.rows) == self.CHUNK:
+            self.flush()
+
+    def flush(self) -> None:
+        n, k0 = len(self.rows), self.k0
+        if not n:
+            return
+        for a, col in zip(self.arrays, zip(*self.rows, strict=True), strict=True):
+            shape = a.shape[1:]
+            if not shape:
+                a[k0 : k0 + n] = np.fromiter(col, float, count=n)
+            elif len(shape) == 1:
+                flat = itertools.chain.from_iterable(col)
+                a[k0 : k0 + n] = np.fromiter(flat, float, count=n * shape[0]).reshape(n, *shape)
+            else:
+                a[k0 : k0 + n] = np.array(col, dtype=float)
+        self.rows = []
 
 
 def _result(

@@ -80,8 +80,10 @@ import numpy as np
 
 from ..scenario import Scenario, ScenarioError
 
-STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-"""The saved state of a redone sample: everything ``mj_step`` reads (incl. the warm start)."""
+STATE = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+"""The saved state of a redone sample: everything ``mj_step`` reads (incl. the warm start).
+An int, not the enum: the bindings convert an enum argument at ~2 µs a call (measured), a
+third of ``mj_getState``'s cost on these models."""
 
 
 def regime(f, v, floss):
@@ -158,10 +160,10 @@ class EventDetector:
         n-1) and its velocity, and, with ``contacts``, the ``efc_state`` of every contact row
         (the rows after the friction rows) if ``touching`` (the caller evaluated the contact at
         this state), else none (the tool is clear of every face)."""
-        fi, vi = d.efc_force.item, d.qvel.item
+        f, v = d.efc_force.tolist(), d.qvel.tolist()
         r = tuple(
             [
-                regime(fi(i), vi(a), fl)
+                regime(f[i], v[a], fl)
                 for i, (a, fl) in enumerate(zip(self.dofs, self.floss, strict=True))
             ]
         )

@@ -53,7 +53,7 @@ import numpy as np
 
 from ..sampled.encoder import Encoder
 from ..scenario import Scenario
-from ..vec import add, dot, sub
+from ..vec import dot, sub
 from .events import STATE, EventDetector, refined_scenario
 from .plant import Plant
 from .teleop_model import build_slave
@@ -182,17 +182,18 @@ class TeleopPlant:
         slave's joints (J^T f over the contact rows), at the current state. One contact row
         (the tool's sphere on the face) is J f, the same single rounding as J^T f."""
         d = self.slave_data
-        rows = [i for i, t in enumerate(d.efc_type.tolist()) if t == _CONTACT]
-        if not rows:
+        types = d.efc_type.tolist()
+        n = types.count(_CONTACT)
+        if n == 0:
             return _ZERO
         nv = self.slave_model.nv
-        if len(rows) == 1:
-            r = rows[0]
+        if n == 1:
+            r = types.index(_CONTACT)
             f = d.efc_force.item(r)
-            J = d.efc_J[r * nv : (r + 1) * nv].tolist()
-            return tuple(-(J[a] * f) for a in self._sv)
-        Jm = d.efc_J.reshape(-1, nv)[rows]
-        q = (Jm.T @ d.efc_force[rows]).tolist()
+            J = d.efc_J.tolist()
+            return tuple(-(J[r * nv + a] * f) for a in self._sv)
+        rows = [i for i, t in enumerate(types) if t == _CONTACT]
+        q = (d.efc_J.reshape(-1, nv)[rows].T @ d.efc_force[rows]).tolist()
         return tuple(-q[a] for a in self._sv)
 
     def _truth(self) -> TeleopTruth:
@@ -211,9 +212,12 @@ class TeleopPlant:
 
     def apply(self, command: tuple) -> None:
         tm, ts = command
-        self.master.apply(tm)
-        self._tm = (float(tm[0]), float(tm[1]), float(tm[2]))
+        self._tm = tm = (float(tm[0]), float(tm[1]), float(tm[2]))
         self._ts = ts = (float(ts[0]), float(ts[1]), float(ts[2]))
+        # the motors' ctrl, as Plant.apply writes the master's (its port bookkeeping, which
+        # this plant does not use, skipped)
+        ctrl, (a, b, c) = self.master.data.ctrl, self.master.layout.motor
+        ctrl[a], ctrl[b], ctrl[c] = tm
         ctrl, (a, b, c) = self.slave_data.ctrl, self._smotor
         ctrl[a], ctrl[b], ctrl[c] = ts
 
@@ -232,7 +236,12 @@ class TeleopPlant:
             if track and state(dm, False) != start:
                 return None
             x1, f1 = self._master_now()
-            w += dot(add(f0, f1), sub(x1, x0))
+            # dot(add(f0, f1), sub(x1, x0)), inlined: the same floats, no calls
+            w += (
+                (f0[0] + f1[0]) * (x1[0] - x0[0])
+                + (f0[1] + f1[1]) * (x1[1] - x0[1])
+                + (f0[2] + f1[2]) * (x1[2] - x0[2])
+            )
             x0, f0 = x1, f1
         return x0, f0, w
 
@@ -259,7 +268,12 @@ class TeleopPlant:
                 f1 = _ZERO
             if track and state(ds, touching) != start:
                 return None
-            w += dot(add(f0, f1), sub(x1, x0))
+            # dot(add(f0, f1), sub(x1, x0)), inlined: the same floats, no calls
+            w += (
+                (f0[0] + f1[0]) * (x1[0] - x0[0])
+                + (f0[1] + f1[1]) * (x1[1] - x0[1])
+                + (f0[2] + f1[2]) * (x1[2] - x0[2])
+            )
             x0, f0 = x1, f1
         return x0, f0, w, touching
 
