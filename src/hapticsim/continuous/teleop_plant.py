@@ -191,7 +191,8 @@ class TeleopPlant:
             r = types.index(_CONTACT)
             f = d.efc_force.item(r)
             J = d.efc_J.tolist()
-            return tuple(-(J[r * nv + a] * f) for a in self._sv)
+            a, b, c = self._sv
+            return (-(J[r * nv + a] * f), -(J[r * nv + b] * f), -(J[r * nv + c] * f))
         rows = [i for i, t in enumerate(types) if t == _CONTACT]
         q = (d.efc_J.reshape(-1, nv)[rows].T @ d.efc_force[rows]).tolist()
         return tuple(-q[a] for a in self._sv)

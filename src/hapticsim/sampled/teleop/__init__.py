@@ -103,9 +103,11 @@ class Side:
     def observed(self) -> dict[str, float]:
         return dict(zip(self.observers, self.observed_values(), strict=True))
 
-    def observed_values(self) -> list[float]:
+    def observed_values(self) -> tuple:
         """The observers' values after the last step, in the order of ``observers``."""
-        return [float(getattr(self, name)) for name in self.observers]
+        if not self.observers:
+            return ()
+        return tuple([float(getattr(self, name)) for name in self.observers])
 
 
 def triple(x: Vec) -> tuple:
@@ -116,7 +118,12 @@ def triple(x: Vec) -> tuple:
 def clip(tau: Vec, lim: float) -> tuple:
     """``tau`` [N] clipped per axis to [-lim, lim] (np.clip's values; a NaN stays NaN)."""
     lo = -lim
-    return tuple(lim if t > lim else lo if t < lo else t for t in (tau[0], tau[1], tau[2]))
+    a, b, c = tau[0], tau[1], tau[2]
+    return (
+        lim if a > lim else lo if a < lo else a,
+        lim if b > lim else lo if b < lo else b,
+        lim if c > lim else lo if c < lo else c,
+    )
 
 
 class TeleopMethod:

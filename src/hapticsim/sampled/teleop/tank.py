@@ -173,7 +173,7 @@ class Tank:
             tau = scale(H / q, tau_tl) if q > H else tau_tl
         if self.tlc and H < self.s.desired_level:
             g, T = self.s.tlc_gain * (self.s.desired_level - H), self.T
-            tau = tuple(tau[i] - g * (dx[i] / T) for i in (0, 1, 2))
+            tau = (tau[0] - g * (dx[0] / T), tau[1] - g * (dx[1] / T), tau[2] - g * (dx[2] / T))
         self.tau = clip(tau, self.limit_force)
         return self.tau
 
@@ -285,7 +285,7 @@ class SurplusTank(Tank):
         tau = tau_d
         if q > room and n2 > 0.0:
             c = q - max(room, 0.0)
-            tau = tuple(tau_d[i] - c * dx[i] / n2 for i in (0, 1, 2))
+            tau = (tau_d[0] - c * dx[0] / n2, tau_d[1] - c * dx[1] / n2, tau_d[2] - c * dx[2] / n2)
         self.tau = clip(tau, self.limit_force)
         return self.tau
 

@@ -101,7 +101,11 @@ class Port:
             if self.cap is not None:
                 alpha = min(alpha, self.cap)
             T = self.T
-            tau = tuple(tau_c[i] - alpha * dx[i] / T for i in (0, 1, 2))
+            tau = (
+                tau_c[0] - alpha * dx[0] / T,
+                tau_c[1] - alpha * dx[1] / T,
+                tau_c[2] - alpha * dx[2] / T,
+            )
         self.tau = clip(tau, self.limit)
         return self.tau
 

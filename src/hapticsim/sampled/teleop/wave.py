@@ -100,7 +100,11 @@ class Port:
             wf = triple(w)
         else:
             a, c, wf0, wp = 2.0 - d, 2.0 + d, self.w_f, self.w_prev
-            wf = tuple((a * wf0[i] + d * (w[i] + wp[i])) / c for i in (0, 1, 2))
+            wf = (
+                (a * wf0[0] + d * (w[0] + wp[0])) / c,
+                (a * wf0[1] + d * (w[1] + wp[1])) / c,
+                (a * wf0[2] + d * (w[2] + wp[2])) / c,
+            )
         self.w_prev = triple(w)
         if self.gain > 0.0:
             g = -self.root * self.gain
