@@ -15,6 +15,7 @@ from hapticsim.results import TeleopResult
 from hapticsim.scenario import ScenarioError, key_entries, load_scenario
 from hapticsim.studies.teleop import (
     PASSIVE_TOL,
+    felt_mass,
     felt_stiffness,
     metrics,
     run_line_impedance,
@@ -166,6 +167,33 @@ def test_filtered_wave_variables_render_free_space_as_the_line_ended_by_the_slav
     assert metrics(r, s)["passive"]
 
 
+def test_the_mass_felt_over_the_shipped_moves_is_the_lines_low_frequency_mass(tmp_path):
+    """bench-teleop's felt mass (studies.teleop.felt_mass: the least-squares mass of the hand's
+    force against the handle's acceleration over the shipped script's set-point moves, free
+    remote end) on the frictionless teleoperator with filtered wave variables at 50 ms one way
+    is the mass of wave variables' line ended by the slave at low frequency (Im Z / ω at
+    0.1 Hz, the devices as compiled: 9.357 kg; measured 9.333, -0.26%), within 5%."""
+    import re
+
+    from hapticsim.continuous.factory import build_model, build_slave, model_card, models_dir
+
+    text = (models_dir() / "excalibur.xml").read_text()
+    mjcf = tmp_path / "excalibur_frictionless.xml"
+    mjcf.write_text(re.sub(r'frictionloss="[^"]*"', 'frictionloss="0"', text))
+    changes = ["teleop.remote.type=free", "teleop.channel.delay=0.05", "device.frictionloss=0",
+               f"teleop.slave_model={mjcf}"]  # fmt: skip
+    s = load_scenario(TELEOP, changes)
+    r = simulate(s, "wave_filtered")
+    axes = [model_card(m, 1).device[2] for m in (build_model(s), build_slave(s))]
+    master, slave = ((a.apparent_mass, a.damping) for a in axes)
+    f = 0.1
+    line_mass = run_line_impedance(s, "wave_filtered", f, master, slave).imag / (2 * np.pi * f)
+    m, _, fc = felt_mass(r, 0.1, 3.0)
+    assert m == pytest.approx(line_mass, rel=0.05)
+    assert line_mass > master[0] + slave[0] + 4.0  # b D = 5 kg of it is the channel's
+    assert abs(fc) < 0.2  # no Coulomb friction to find (0.12 N fitted)
+
+
 def test_filtered_wave_variables_render_the_wall_as_the_line_ended_by_the_slave_on_it():
     """The same with the slave resting on the shipped wall (1e5 N/m, 50 N·s/m; pressed ~5 N,
     the hand oscillating 2 mm at 0.5 Hz): the felt impedance is the line ended by the slave on
@@ -263,11 +291,12 @@ def test_bench_teleop_table_from_hand_made_rows():
     assert lines[3] == "| 100 ms | 30% | free | -30 J, diverged | 0 J, passive |"
 
 
-def _row(rtt, loss, env, hand, method, e, diverged=None, felt=None, drift=1e-3):
+def _row(rtt, loss, env, hand, method, e, diverged=None, felt=None, drift=1e-3, mass=None):
     return {"round_trip_s": rtt, "loss": loss, "environment": env, "hand": hand,
             "method": method, "min_E_net_J": e, "passive": e >= -PASSIVE_TOL and not diverged,
-            "drift_m": drift, "force_error_N": 0.0, "peak_force_N": 1.0,
-            "felt_stiffness_N_m": felt, "diverged": diverged}  # fmt: skip
+            "drift_m": drift, "force_error_N": 0.0 if env == "wall" else 0.25,
+            "peak_force_N": 1.0, "felt_stiffness_N_m": felt, "felt_mass_kg": mass,
+            "diverged": diverged}  # fmt: skip
 
 
 def test_bench_teleop_runs_only_what_its_folder_lacks(tmp_path, monkeypatch):
@@ -311,12 +340,17 @@ def test_bench_teleop_summary_counts_conditions_per_round_trip():
         _row(0.1, 0.0, "wall", "h1", "none", 0.0, felt=3000.0),
         _row(0.1, 0.0, "wall", "h2", "none", 0.0, felt=5000.0),
         _row(0.1, 0.0, "wall", "h3", "none", -0.5, felt=-9e9),  # active: not counted
+        _row(0.1, 0.0, "free", "h1", "none", 0.0, mass=9.5),
+        _row(0.1, 0.0, "free", "h2", "none", 0.0, mass=10.5),
+        _row(0.1, 0.0, "free", "h3", "none", -0.5, mass=-3.0),  # active: not counted
     ]
     lines = summary(rows, ["none"]).splitlines()
-    assert lines[0].startswith("| method | 2 ms | 100 ms | worst drift [mm] |")
-    # 2/4 passive at 100 ms, the worst energy -30 J; the diverged run's drift is not counted;
-    # the felt stiffness is the median of the passive 100 ms, no-loss wall runs
-    assert lines[2] == "| none | 2/2 | 2/5, -30 J | 4 | 4000 |"
+    assert lines[0] == "| method | 2 ms | 100 ms | worst drift [mm] | worst force error [N] |"
+    # 4/8 passive at 100 ms, the worst energy -30 J; the diverged run's drift is not counted
+    assert lines[2] == "| none | 2/2 | 4/8, -30 J | 4 | 0.25 |"
+    # felt: the medians of the passive no-loss runs, the wall's stiffness and free space's mass
+    assert lines[6] == "| method | 2 ms | 100 ms |"
+    assert lines[8] == "| none | 2000 / – | 4000 / 10 |"
 
 
 def test_bench_teleop_refuses_an_out_that_is_a_file(tmp_path, capsys):

@@ -9,9 +9,13 @@ The hands: the shipped scenario's (``hands`` 0, the quick grid) or the first ``h
 bench-methods' seeded population (:func:`hapticsim.studies.bench_methods.hand_population`:
 grasp, hand mass and arm; the teleoperation script's set-point moves instead of its push).
 Per run: the least E_hand - E_env (passive by truth above -1 mJ), the drift, the force error,
-the peak force and, on the wall with the shipped 3 s script, the stiffness felt between its two
-holds (:func:`hapticsim.studies.teleop.felt_stiffness`). The mass felt in free space needs an
-oscillating hand: measured apart (``teleop-transparency``), not per condition.
+the peak force and, with the shipped 3 s script, on the wall the stiffness felt between its two
+holds (:func:`hapticsim.studies.teleop.felt_stiffness`) and in free space the mass felt over
+its set-point moves (:func:`hapticsim.studies.teleop.felt_mass`: the least-squares mass of the
+hand's force against the handle's acceleration, with a damper and the friction beside it; the
+low-frequency part of what the script's moves excite, checked against wave variables' line in
+tests/test_teleop_run.py; the impedance at a frequency is measured apart,
+``teleop-transparency``).
 
 ``python -m hapticsim.studies.bench_teleop --write NAME`` measures and writes
 docs/teleoperation.md's generated tables (:data:`BLOCKS`: the round-trip sweep and the quick
@@ -33,7 +37,7 @@ from typing import Any
 
 from ..loop import simulate
 from ..scenario import load_scenario, shipped_scenario
-from .teleop import felt_stiffness, metrics
+from .teleop import felt_mass, felt_stiffness, metrics
 
 
 @dataclass(frozen=True)
@@ -59,10 +63,13 @@ COLUMNS = (
     "force_error_N",
     "peak_force_N",
     "felt_stiffness_N_m",
+    "felt_mass_kg",
     "diverged",
 )
 FELT_HOLDS = (1.8, 3.0)
 """s: the ends of the shipped script's two holds (the felt stiffness between them)."""
+FELT_MOVES = (0.1, 3.0)
+"""s: the span of the shipped script's set-point moves and holds (the felt mass over it)."""
 HAND_FIELDS = ("grasp_stiffness", "grasp_damping", "mass", "arm_stiffness", "arm_damping")
 
 
@@ -116,10 +123,17 @@ def run_one(changes: Sequence[str], method: str) -> dict[str, Any]:
     s = load_scenario(shipped_scenario("teleop_wall_100ms"), list(changes))
     r = simulate(s, method)
     m = metrics(r, s)
-    felt = None
-    if s.teleop.remote.type == "wall" and r.diverged is None and r.t[-1] >= FELT_HOLDS[1] - 1e-9:
-        felt = felt_stiffness(r, *FELT_HOLDS)
-    return {**{k: m[k] for k in COLUMNS if k in m}, "felt_stiffness_N_m": felt}
+    stiffness = mass = None
+    whole = r.diverged is None and r.t[-1] >= FELT_HOLDS[1] - 1e-9
+    if whole and s.teleop.remote.type == "wall":
+        stiffness = felt_stiffness(r, *FELT_HOLDS)
+    elif whole:
+        mass = felt_mass(r, *FELT_MOVES)[0]
+    return {
+        **{k: m[k] for k in COLUMNS if k in m},
+        "felt_stiffness_N_m": stiffness,
+        "felt_mass_kg": mass,
+    }
 
 
 ROWS = "rows.jsonl"
@@ -238,16 +252,24 @@ def _rtt(rtt: float) -> str:
     return "2 ms" if rtt == 0 else f"{rtt * 1e3:g} ms"
 
 
-def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
-    """Markdown: per method and round trip, how many of its conditions (losses x environments
-    x hands) were passive by truth, and the worst E_hand - E_env where some were not; the worst
-    drift of the runs that did not diverge, and the median stiffness felt on the wall at
-    100 ms with no loss (over the hands whose run was passive)."""
+def _felt(rows: list[dict[str, Any]], key: str, rtt: float) -> float | None:
+    """The median of ``key`` over the passive runs with no loss at round trip ``rtt`` (an
+    active run's holds are not steady and its moves not a mass: nothing felt to measure)."""
     import statistics
 
+    vals = [r[key] for r in rows if r["round_trip_s"] == rtt and r["loss"] == 0
+            and r["passive"] and r.get(key) is not None]  # fmt: skip
+    return statistics.median(vals) if vals else None
+
+
+def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
+    """Markdown, two tables. Passivity: per method and round trip, how many of its conditions
+    (losses x environments x hands) were passive by truth, and the worst E_hand - E_env where
+    some were not; the worst drift and force error (at the end) of the runs that did not
+    diverge. Transparency: per method and round trip, the median stiffness felt on the wall
+    and mass felt in free space with no loss, over the hands whose run was passive."""
     rtts = list(dict.fromkeys(r["round_trip_s"] for r in rows))
-    head = ["method", *(_rtt(t) for t in rtts), "worst drift [mm]",
-            "felt stiffness, 100 ms, no loss, passive runs [N/m]"]  # fmt: skip
+    head = ["method", *(_rtt(t) for t in rtts), "worst drift [mm]", "worst force error [N]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for v in methods:
         mine = [r for r in rows if r["method"] == v]
@@ -257,17 +279,20 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
             ok = sum(bool(r["passive"]) for r in at)
             worst = min(r["min_E_net_J"] for r in at)
             cells.append(f"{ok}/{len(at)}" + ("" if ok == len(at) else f", {worst:.3g} J"))
-        drifts = [r["drift_m"] for r in mine if not r["diverged"]]
-        felt = [
-            r["felt_stiffness_N_m"]
-            for r in mine
-            if r["round_trip_s"] == 0.1
-            and r["loss"] == 0
-            and r["passive"]  # an active run's holds are not steady: nothing felt to measure
-            and r["felt_stiffness_N_m"] is not None
-        ]
-        cells.append(f"{max(drifts) * 1e3:.3g}" if drifts else "–")
-        cells.append(f"{statistics.median(felt):.4g}" if felt else "–")
+        kept = [r for r in mine if not r["diverged"]]
+        cells.append(f"{max(r['drift_m'] for r in kept) * 1e3:.3g}" if kept else "–")
+        cells.append(f"{max(r['force_error_N'] for r in kept):.3g}" if kept else "–")
+        lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    lines += ["", "Felt on the wall [N/m] / in free space [kg], no loss, median of the passive "
+              "runs (– : none passive):", ""]  # fmt: skip
+    lines += ["| method | " + " | ".join(_rtt(t) for t in rtts) + " |",
+              "|" + "---|" * (len(rtts) + 1)]  # fmt: skip
+    for v in methods:
+        mine = [r for r in rows if r["method"] == v]
+        cells = []
+        for t in rtts:
+            k, m = _felt(mine, "felt_stiffness_N_m", t), _felt(mine, "felt_mass_kg", t)
+            cells.append(f"{'–' if k is None else f'{k:.4g}'} / {'–' if m is None else f'{m:.3g}'}")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -35,6 +35,24 @@ def felt_stiffness(r: Any, t1: float, t2: float, axis: int = 2) -> float:
     return float(dF / dx)
 
 
+def felt_mass(r: Any, t1: float, t2: float, axis: int = 2) -> tuple[float, float, float]:
+    """The mass the hand feels in free motion [kg], with the damping [N·s/m] and the Coulomb
+    level [N] beside it: the least-squares fit ``F_hand = m a + b v + f_c sign(v) + c`` of the
+    grasp's force on the master's handle (hand -> device: to accelerate the handle along +z
+    the hand pushes along +z) over the samples from ``t1`` to ``t2`` [s] along ``axis`` (v and
+    a: central differences of the master's true position). Meant for the shipped script's
+    set-point moves in free space, where the hand accelerates and stops the teleoperator: the
+    low-frequency part of what it feels, a mass, a damper and the devices' friction."""
+    keep = (r.t >= t1) & (r.t <= t2)
+    T = float(r.t[1] - r.t[0])
+    x = r.x_m[:, axis]
+    v = np.gradient(x, T)
+    a = np.gradient(v, T)
+    A = np.column_stack([a[keep], v[keep], np.sign(v[keep]), np.ones(int(keep.sum()))])
+    m, b, fc, _ = np.linalg.lstsq(A, r.F_hand[keep, axis], rcond=None)[0]
+    return float(m), float(b), float(fc)
+
+
 def felt_impedance(r: Any, frequency: float, start: float, axis: int = 2) -> complex:
     """The impedance the hand feels at ``frequency`` [Hz], Z = F_hand / v_m [N·s/m] along
     ``axis``: the phasors of the grasp's force on the master's handle and of the handle's
