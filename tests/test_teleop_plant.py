@@ -59,6 +59,11 @@ def test_a_soft_wall_has_its_stated_static_stiffness(frictionless):
     _stiffness(frictionless, 2e4, 50.0, 900)
 
 
+def test_a_soft_object_has_its_stated_static_stiffness(frictionless):
+    # a soft object (1 kN/m, of the order of soft tissue; assumed): 5 and 15 mm deep at rest
+    _stiffness(frictionless, 1e3, 50.0, 1500)
+
+
 def _stiffness(frictionless, stiffness, damping, samples):
     p = _plant(frictionless, stiffness=stiffness, damping=damping)
     zero = (0.0, 0.0, 0.0)

@@ -296,7 +296,7 @@ def _row(rtt, loss, env, hand, method, e, diverged=None, felt=None, drift=1e-3, 
             "method": method, "min_E_net_J": e, "passive": e >= -PASSIVE_TOL and not diverged,
             "drift_m": drift, "force_error_N": 0.0 if env == "wall" else 0.25,
             "peak_force_N": 1.0, "felt_stiffness_N_m": felt, "felt_mass_kg": mass,
-            "diverged": diverged}  # fmt: skip
+            "felt_damping_N_s_m": None if mass is None else 20.0, "diverged": diverged}  # fmt: skip
 
 
 def test_bench_teleop_runs_only_what_its_folder_lacks(tmp_path, monkeypatch):
@@ -350,7 +350,7 @@ def test_bench_teleop_summary_counts_conditions_per_round_trip():
     assert lines[2] == "| none | 2/2 | 4/8, -30 J | 4 | 0.25 |"
     # felt: the medians of the passive no-loss runs, the wall's stiffness and free space's mass
     assert lines[6] == "| method | 2 ms | 100 ms |"
-    assert lines[8] == "| none | 2000 / – | 4000 / 10 |"
+    assert lines[8] == "| none | 2000 / – | 4000 / 10, 20 |"
 
 
 def test_bench_teleop_refuses_an_out_that_is_a_file(tmp_path, capsys):

@@ -64,6 +64,7 @@ COLUMNS = (
     "peak_force_N",
     "felt_stiffness_N_m",
     "felt_mass_kg",
+    "felt_damping_N_s_m",
     "diverged",
 )
 FELT_HOLDS = (1.8, 3.0)
@@ -123,16 +124,17 @@ def run_one(changes: Sequence[str], method: str) -> dict[str, Any]:
     s = load_scenario(shipped_scenario("teleop_wall_100ms"), list(changes))
     r = simulate(s, method)
     m = metrics(r, s)
-    stiffness = mass = None
+    stiffness = mass = damping = None
     whole = r.diverged is None and r.t[-1] >= FELT_HOLDS[1] - 1e-9
     if whole and s.teleop.remote.type == "wall":
         stiffness = felt_stiffness(r, *FELT_HOLDS)
     elif whole:
-        mass = felt_mass(r, *FELT_MOVES)[0]
+        mass, damping, _ = felt_mass(r, *FELT_MOVES)
     return {
         **{k: m[k] for k in COLUMNS if k in m},
         "felt_stiffness_N_m": stiffness,
         "felt_mass_kg": mass,
+        "felt_damping_N_s_m": damping,
     }
 
 
@@ -267,7 +269,8 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
     (losses x environments x hands) were passive by truth, and the worst E_hand - E_env where
     some were not; the worst drift and force error (at the end) of the runs that did not
     diverge. Transparency: per method and round trip, the median stiffness felt on the wall
-    and mass felt in free space with no loss, over the hands whose run was passive."""
+    and mass and damping felt in free space with no loss, over the hands whose run was
+    passive."""
     rtts = list(dict.fromkeys(r["round_trip_s"] for r in rows))
     head = ["method", *(_rtt(t) for t in rtts), "worst drift [mm]", "worst force error [N]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -283,8 +286,8 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
         cells.append(f"{max(r['drift_m'] for r in kept) * 1e3:.3g}" if kept else "–")
         cells.append(f"{max(r['force_error_N'] for r in kept):.3g}" if kept else "–")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
-    lines += ["", "Felt on the wall [N/m] / in free space [kg], no loss, median of the passive "
-              "runs (– : none passive):", ""]  # fmt: skip
+    lines += ["", "Felt, no loss, median of the passive runs (–: none passive): the stiffness "
+              "on the wall [N/m] / the mass [kg], damping [N·s/m] in free space:", ""]  # fmt: skip
     lines += ["| method | " + " | ".join(_rtt(t) for t in rtts) + " |",
               "|" + "---|" * (len(rtts) + 1)]  # fmt: skip
     for v in methods:
@@ -292,7 +295,9 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
         cells = []
         for t in rtts:
             k, m = _felt(mine, "felt_stiffness_N_m", t), _felt(mine, "felt_mass_kg", t)
-            cells.append(f"{'–' if k is None else f'{k:.4g}'} / {'–' if m is None else f'{m:.3g}'}")
+            b = _felt(mine, "felt_damping_N_s_m", t)
+            free = "–" if m is None or b is None else f"{m:.3g}, {b:.3g}"
+            cells.append(f"{'–' if k is None else f'{k:.4g}'} / {free}")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
