@@ -37,10 +37,15 @@ energy.
 Event-refined stepping (``physics.refine_steps`` > 0, :mod:`.events`): each device takes
 ``steps_per_sample`` physics steps a sample; a device whose sample holds an event (the master:
 a friction regime; the slave: a friction regime or its contact with the wall,
-:meth:`.events.EventDetector.state`) goes back to its state saved at the sample's start and
-redoes the sample with ``refine_steps`` steps on its model compiled at that step. The two are
-decided apart (they share nothing within a sample). The truth and the energies are booked over
-the physics steps of the pass that is kept, exactly as over fixed steps.
+:meth:`.events.EventDetector.state`) stops its coarse pass at the first step that ends in an
+event, goes back to its state saved at the sample's start and redoes the sample with
+``refine_steps`` steps on its model compiled at that step. The two are decided apart (they
+share nothing within a sample). The truth and the energies are booked over the physics steps of
+the pass that is kept, exactly as over fixed steps.
+
+The per-step bookkeeping runs on Python floats (positions and forces as triples, as
+:mod:`hapticsim.vec` has them): on these 3- and 6-dof models a sample's numpy calls on small
+arrays cost more than its MuJoCo calls.
 """
 
 from __future__ import annotations
