@@ -7,7 +7,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install docs demo test test-slow attack reproduce readme physics-table screenshot lint format bench bench-methods bench-teleop clean link-traces link-readme
+.PHONY: install docs demo test test-slow attack reproduce readme physics-table screenshot lint format bench bench-methods bench-teleop bench-teleop-channels clean link-traces link-readme
 
 # hapticsim's pinned packages are locked for Python 3.11-3.13 (one lock; CI tests 3.11 and
 # 3.13): say so in one line rather than fail half-way through an install.
@@ -89,6 +89,12 @@ bench-methods: $(STAMP)
 bench-teleop: $(STAMP)
 	$(BIN)/hapticsim bench-teleop --out out --quiet
 	$(BIN)/python -m hapticsim.studies.bench_teleop --write bench-teleop --from out/bench_teleop
+
+# The channel's other impairments (bursty loss, jitter, varying delay; ~3 min):
+# docs/teleoperation.md's block bench-teleop-channels.
+bench-teleop-channels: $(STAMP)
+	$(BIN)/hapticsim bench-teleop --channels --out out --quiet
+	$(BIN)/python -m hapticsim.studies.bench_teleop --write bench-teleop-channels --from out/bench_teleop_channels
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py --write

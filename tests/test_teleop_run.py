@@ -393,6 +393,41 @@ def test_the_bench_teleop_block_is_the_shipped_results():
     assert read_block("bench-teleop") == bt.readme_block()
 
 
+def test_the_channels_grid_is_bursty_jittered_and_varying_and_its_block_is_shipped():
+    """bench-teleop --channels: every condition has bursty loss, jitter and a varying delay on
+    top of its round trip (and loads as a scenario); docs/teleoperation.md's block is made from
+    docs/bench/teleop_channels.csv, the grid's every run."""
+    from hapticsim.scenario import shipped_scenario
+    from hapticsim.studies import bench_teleop as bt
+    from hapticsim.studies.readme import DOCS, read_block
+
+    conds = bt.conditions(bt.CHANNELS)
+    assert len(conds) == 2 * 2 * 2 * 6
+    for c in conds:
+        assert "teleop.channel.loss_model=bursty" in c.changes
+        assert {"teleop.channel.jitter=0.01", "teleop.channel.delay_variation=0.01"} <= set(
+            c.changes
+        )
+    ch = load_scenario(shipped_scenario("teleop_wall_100ms"), list(conds[-1].changes)).teleop
+    assert (ch.channel.loss_model, ch.channel.jitter, ch.channel.delay_variation) == (
+        "bursty",
+        0.01,
+        0.01,
+    )
+    rows = bt.shipped_rows(bt.SHIPPED_CHANNELS)
+    keys = {(r["round_trip_s"], r["loss"], r["environment"], r["hand"], r["method"]) for r in rows}
+    assert len(keys) == len(rows) == len(conds) * len(teleop_names())
+    block = read_block("bench-teleop-channels", DOCS / "teleoperation.md")
+    assert block == bt.readme_block(bt.SHIPPED_CHANNELS, bt.CHANNELS)
+
+
+def test_bench_teleop_quick_and_channels_together_is_one_line(tmp_path, capsys):
+    rc = main(["bench-teleop", "--quick", "--channels", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "--channels" in err, err
+    assert not (tmp_path / "o").exists()
+
+
 def teleop_names() -> list[str]:
     from hapticsim.sampled import teleop
 

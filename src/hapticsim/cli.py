@@ -722,15 +722,19 @@ def _cmd_bench_methods(a: argparse.Namespace) -> int:
 
 
 def _cmd_bench_teleop(a: argparse.Namespace) -> int:
-    from .studies.bench_teleop import FULL, QUICK, run_bench
+    from .studies.bench_teleop import CHANNELS, FULL, QUICK, run_bench
 
     _no_empty(a, "out")
     if not 0 <= a.jobs <= 1024:
         raise UsageError(f"--jobs: must be in [0, 1024] (0: one per core), got {a.jobs}")
-    name = "bench_teleop_quick" if a.quick else "bench_teleop"
+    if a.quick and a.channels:
+        raise UsageError("--quick and --channels: give one (two different grids)")
+    grid, name = (QUICK, "bench_teleop_quick") if a.quick else (FULL, "bench_teleop")
+    if a.channels:
+        grid, name = CHANNELS, "bench_teleop_channels"
     with _dask_first(a.dask) as client, _mujoco_warnings():
         folder = _inside(_writable_dir(Path(a.out)), name)
-        info = run_bench(QUICK if a.quick else FULL, folder, not a.quiet, a.jobs, client, a.force)
+        info = run_bench(grid, folder, not a.quiet, a.jobs, client, a.force)
     if not a.quiet:
         print((folder / "table.md").read_text(), end="")
         resumed = f", {info['resumed_from']} resumed" if info["resumed_from"] else ""
@@ -1010,9 +1014,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="2 and 100 ms, 0 and 30%% loss, the wall, the shipped hand, 1.5 s runs",
     )
     bt.add_argument(
+        "--channels",
+        action="store_true",
+        help="the channel's other impairments at 100 and 200 ms: bursty loss 10 and 30%%, "
+        "jitter, a varying delay (the full grid's hands and remote ends)",
+    )
+    bt.add_argument(
         "--out",
         default="out",
-        help="the folder bench_teleop[_quick]/ is written (and resumed) in (default out)",
+        help="the folder bench_teleop[_quick|_channels]/ is written (and resumed) in (default out)",
     )
     bt.add_argument(
         "--jobs", type=int, default=0, help="worker processes (default 0: one per core)"

@@ -44,7 +44,9 @@ from .teleop import felt_mass, felt_stiffness, metrics
 class Grid:
     """The conditions: round trips [s] (twice the one-way delay; 0 runs at the sampling's own
     2 ms), loss rates (``loss_model`` losses, the channel's), environments (wall or free), the
-    run's duration [s] and the hands (0: the shipped scenario's; n: bench-methods' first n)."""
+    run's duration [s], the hands (0: the shipped scenario's; n: bench-methods' first n) and
+    ``channel``: further ``teleop.channel`` changes every condition gets (jitter, varying
+    delay)."""
 
     round_trips: tuple[float, ...]
     losses: tuple[float, ...]
@@ -52,10 +54,25 @@ class Grid:
     duration: float
     hands: int = 0
     loss_model: str = "independent"
+    channel: tuple[str, ...] = ()
 
 
 QUICK = Grid((0.0, 0.1), (0.0, 0.3), ("wall",), 1.5)
 FULL = Grid((0.0, 0.01, 0.05, 0.1, 0.2, 0.7), (0.0, 0.1, 0.3), ("wall", "free"), 3.0, hands=6)
+CHANNELS = Grid(
+    (0.1, 0.2),
+    (0.1, 0.3),
+    ("wall", "free"),
+    3.0,
+    hands=6,
+    loss_model="bursty",
+    channel=("teleop.channel.jitter=0.01", "teleop.channel.delay_variation=0.01"),
+)
+"""The channel's other impairments, all at once (``--channels``): bursty loss (the Gilbert
+model, mean burst 4 packets: the channel's default) at 10 and 30%, jitter uniform on
+[0, 10 ms] and a time-varying delay of 10 ms standard deviation (correlation time 0.1 s, the
+default) on top of the 100 and 200 ms round trips (values assumed: a loaded wide-area link),
+the wall and free space, the full grid's 6 hands."""
 COLUMNS = (
     "min_E_net_J",
     "passive",
@@ -111,6 +128,7 @@ def conditions(grid: Grid) -> list[Condition]:
                 f"teleop.channel.delay={rtt / 2}",
                 f"teleop.channel.loss={loss}",
                 f"teleop.channel.loss_model={grid.loss_model}",
+                *grid.channel,
                 f"teleop.remote.type={env}",
                 *hand,
             )
@@ -254,12 +272,12 @@ def _rtt(rtt: float) -> str:
     return "2 ms" if rtt == 0 else f"{rtt * 1e3:g} ms"
 
 
-def _felt(rows: list[dict[str, Any]], key: str, rtt: float) -> float | None:
-    """The median of ``key`` over the passive runs with no loss at round trip ``rtt`` (an
+def _felt(rows: list[dict[str, Any]], key: str, rtt: float, loss: float) -> float | None:
+    """The median of ``key`` over the passive runs at round trip ``rtt`` and ``loss`` (an
     active run's holds are not steady and its moves not a mass: nothing felt to measure)."""
     import statistics
 
-    vals = [r[key] for r in rows if r["round_trip_s"] == rtt and r["loss"] == 0
+    vals = [r[key] for r in rows if r["round_trip_s"] == rtt and r["loss"] == loss
             and r["passive"] and r.get(key) is not None]  # fmt: skip
     return statistics.median(vals) if vals else None
 
@@ -269,8 +287,8 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
     (losses x environments x hands) were passive by truth, and the worst E_hand - E_env where
     some were not; the worst drift and force error (at the end) of the runs that did not
     diverge. Transparency: per method and round trip, the median stiffness felt on the wall
-    and mass and damping felt in free space with no loss, over the hands whose run was
-    passive."""
+    and mass and damping felt in free space at the grid's lowest loss (none, in the full
+    grid), over the hands whose run was passive."""
     rtts = list(dict.fromkeys(r["round_trip_s"] for r in rows))
     head = ["method", *(_rtt(t) for t in rtts), "worst drift [mm]", "worst force error [N]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -286,7 +304,9 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
         cells.append(f"{max(r['drift_m'] for r in kept) * 1e3:.3g}" if kept else "–")
         cells.append(f"{max(r['force_error_N'] for r in kept):.3g}" if kept else "–")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
-    lines += ["", "Felt, no loss, median of the passive runs (–: none passive): the stiffness "
+    low = min(r["loss"] for r in rows)
+    at = "no loss" if low == 0 else f"{low:.0%} loss"
+    lines += ["", f"Felt, {at}, median of the passive runs (–: none passive): the stiffness "
               "on the wall [N/m] / the mass [kg], damping [N·s/m] in free space:", ""]  # fmt: skip
     lines += ["| method | " + " | ".join(_rtt(t) for t in rtts) + " |",
               "|" + "---|" * (len(rtts) + 1)]  # fmt: skip
@@ -294,8 +314,8 @@ def summary(rows: list[dict[str, Any]], methods: list[str]) -> str:
         mine = [r for r in rows if r["method"] == v]
         cells = []
         for t in rtts:
-            k, m = _felt(mine, "felt_stiffness_N_m", t), _felt(mine, "felt_mass_kg", t)
-            b = _felt(mine, "felt_damping_N_s_m", t)
+            k, m = _felt(mine, "felt_stiffness_N_m", t, low), _felt(mine, "felt_mass_kg", t, low)
+            b = _felt(mine, "felt_damping_N_s_m", t, low)
             free = "–" if m is None or b is None else f"{m:.3g}, {b:.3g}"
             cells.append(f"{'–' if k is None else f'{k:.4g}'} / {free}")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
@@ -395,8 +415,14 @@ def run_bench(
 
 SHIPPED = Path(__file__).resolve().parents[3] / "docs" / "bench" / "teleop.csv"
 FIGURE = Path(__file__).resolve().parents[3] / "docs" / "figures" / "bench_teleop.png"
-RUN_INFO = SHIPPED.with_name("teleop_run.json")
-"""The shipped run's time: seconds, worker processes, the load average at its end."""
+SHIPPED_CHANNELS = SHIPPED.with_name("teleop_channels.csv")
+"""The :data:`CHANNELS` grid's shipped rows (its run's time beside them, ``*_run.json``)."""
+
+
+def _run_info(csv: Path) -> Path:
+    """Beside shipped rows, their run's time: seconds, worker processes, the load average at
+    its end (docs/bench/teleop_run.json for teleop.csv)."""
+    return csv.with_name(csv.stem + "_run.json")
 
 
 def shipped_rows(path: Path = SHIPPED) -> list[dict[str, Any]]:
@@ -415,21 +441,26 @@ def shipped_rows(path: Path = SHIPPED) -> list[dict[str, Any]]:
     return [{k: val(k, v) for k, v in r.items()} for r in read_csv(path)]
 
 
-def readme_block(path: Path = SHIPPED) -> str:
-    """The README's and docs/teleoperation.md's ``bench-teleop`` block, from the shipped rows."""
+def readme_block(path: Path = SHIPPED, grid: Grid = FULL) -> str:
+    """The README's and docs/teleoperation.md's ``bench-teleop`` block (or, for
+    :data:`CHANNELS`, docs/teleoperation.md's ``bench-teleop-channels``), from the shipped
+    rows."""
     from ..sampled import teleop
 
     rows = shipped_rows(path)
     methods = [m for m in teleop.names() if any(r["method"] == m for r in rows)]
     n = len({(r["loss"], r["environment"], r["hand"]) for r in rows})
-    run = json.loads(path.with_name(RUN_INFO.name).read_text())
+    run = json.loads(_run_info(path).read_text())
     load = ", ".join(f"{x:.1f}" for x in run["load_average"])
+    what = "full" if grid == FULL else "--channels"
+    losses = ", ".join(f"{x:.0%}" for x in grid.losses)
+    extra = f" ({grid.loss_model}; {', '.join(grid.channel)})" if grid.channel else ""
     head = (
-        f"`hapticsim bench-teleop` (full: {len(rows)} runs of {FULL.duration:g} s in "
-        f"{run['jobs']} processes, {run['seconds'] / 60:.1f} min, load {load} at the end; "
-        f"docs/bench/teleop.csv). Per round trip: conditions passive by truth of {n} (losses "
-        f"{', '.join(f'{x:.0%}' for x in FULL.losses)} x wall and free space x {FULL.hands} "
-        "hands of bench-methods' population) and the worst E_hand - E_env where not.\n\n"
+        f"`hapticsim bench-teleop{'' if grid == FULL else ' --channels'}` ({what}: {len(rows)} "
+        f"runs of {grid.duration:g} s in {run['jobs']} processes, {run['seconds'] / 60:.1f} min, "
+        f"load {load} at the end; docs/bench/{path.name}). Per round trip: conditions passive "
+        f"by truth of {n} (losses {losses}{extra} x wall and free space x {grid.hands} hands of "
+        "bench-methods' population) and the worst E_hand - E_env where not.\n\n"
     )
     return head + summary(rows, methods)
 
@@ -533,23 +564,30 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Write docs/teleoperation.md's measured tables.")
     ap.add_argument(
         "--write",
-        choices=sorted([*BLOCKS, "teleop-transparency", "bench-teleop"]),
+        choices=sorted([*BLOCKS, "teleop-transparency", "bench-teleop", "bench-teleop-channels"]),
         action="append",
         required=True,
     )
     ap.add_argument(
         "--from",
         dest="source",
-        default="out/bench_teleop",
-        help="bench-teleop: the finished full benchmark's folder (default out/bench_teleop)",
+        default=None,
+        help="bench-teleop[-channels]: the finished benchmark's folder (default "
+        "out/bench_teleop or out/bench_teleop_channels)",
     )
     ap.add_argument("--progress", action="store_true")
     a = ap.parse_args(argv)
     for name in a.write:
         if name == "bench-teleop":
-            ship(Path(a.source))
+            ship(Path(a.source or "out/bench_teleop"))
             if replace_block(name, readme_block()):
                 print("rewrote block bench-teleop (README.md, docs/teleoperation.md)")
+            continue
+        if name == "bench-teleop-channels":
+            ship(Path(a.source or "out/bench_teleop_channels"), CHANNELS)
+            text = readme_block(SHIPPED_CHANNELS, CHANNELS)
+            if replace_block(name, text, DOCS / "teleoperation.md"):
+                print("rewrote block bench-teleop-channels (docs/teleoperation.md)")
             continue
         text = transparency_block() if name == "teleop-transparency" else block(name, a.progress)
         if replace_block(name, text, DOCS / "teleoperation.md"):
@@ -557,9 +595,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def ship(folder: Path) -> None:
-    """Copy a finished full benchmark's rows to docs/ and draw its figure from them (refused in
-    one line unless ``folder`` holds the full grid's report, not resumed)."""
+def ship(folder: Path, grid: Grid = FULL) -> None:
+    """Copy a finished benchmark's rows to docs/ (the full grid's, or :data:`CHANNELS`') and,
+    for the full grid, draw its figure from them (refused in one line unless ``folder`` holds
+    that grid's report, not resumed)."""
     import shutil
 
     from ..scenario import ScenarioError
@@ -568,17 +607,23 @@ def ship(folder: Path) -> None:
         info = json.loads((folder / "bench.json").read_text())
     except (OSError, ValueError):
         raise ScenarioError(f"{folder}: no finished bench-teleop report (bench.json)") from None
-    if info.get("grid") != json.loads(json.dumps(FULL.__dict__)):
-        raise ScenarioError(f"{folder}: not the full grid's report (run hapticsim bench-teleop)")
+    if info.get("grid") != json.loads(json.dumps(grid.__dict__)):
+        flag = "" if grid == FULL else " --channels"
+        raise ScenarioError(f"{folder}: not that grid's report (run hapticsim bench-teleop{flag})")
     if info.get("resumed_from"):
         raise ScenarioError(f"{folder}: a resumed run (its time is not the benchmark's): rerun it")
     from ..sampled import teleop
 
-    shutil.copyfile(folder / "conditions.csv", SHIPPED)
-    figure(shipped_rows(), teleop.names(), FIGURE)  # drawn from the shipped rows
+    csv = SHIPPED if grid == FULL else SHIPPED_CHANNELS
+    shutil.copyfile(folder / "conditions.csv", csv)
+    if grid == FULL:
+        figure(shipped_rows(), teleop.names(), FIGURE)  # drawn from the shipped rows
     keep = {k: info[k] for k in ("seconds", "jobs", "load_average")}
-    RUN_INFO.write_text(json.dumps(keep, indent=1) + "\n")
-    print(f"copied {folder}/conditions.csv to {SHIPPED}; drew {FIGURE} from it")
+    _run_info(csv).write_text(json.dumps(keep, indent=1) + "\n")
+    print(
+        f"copied {folder}/conditions.csv to {csv}"
+        + (f"; drew {FIGURE} from it" if grid == FULL else "")
+    )
 
 
 if __name__ == "__main__":
