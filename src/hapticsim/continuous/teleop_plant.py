@@ -58,7 +58,7 @@ import numpy as np
 
 from ..sampled.encoder import Encoder
 from ..scenario import Scenario
-from ..vec import dot, sub
+from ..vec import add, dot, sub
 from .events import STATE, EventDetector, refined_scenario
 from .plant import Plant
 from .teleop_model import build_slave
@@ -220,10 +220,7 @@ class TeleopPlant:
         tm, ts = command
         self._tm = tm = (float(tm[0]), float(tm[1]), float(tm[2]))
         self._ts = ts = (float(ts[0]), float(ts[1]), float(ts[2]))
-        # the motors' ctrl, as Plant.apply writes the master's (its port bookkeeping, which
-        # this plant does not use, skipped)
-        ctrl, (a, b, c) = self.master.data.ctrl, self.master.layout.motor
-        ctrl[a], ctrl[b], ctrl[c] = tm
+        self.master.apply(tm)
         ctrl, (a, b, c) = self.slave_data.ctrl, self._smotor
         ctrl[a], ctrl[b], ctrl[c] = ts
 
@@ -242,12 +239,7 @@ class TeleopPlant:
             if track and state(dm, False) != start:
                 return None
             x1, f1 = self._master_now()
-            # dot(add(f0, f1), sub(x1, x0)), inlined: the same floats, no calls
-            w += (
-                (f0[0] + f1[0]) * (x1[0] - x0[0])
-                + (f0[1] + f1[1]) * (x1[1] - x0[1])
-                + (f0[2] + f1[2]) * (x1[2] - x0[2])
-            )
+            w += dot(add(f0, f1), sub(x1, x0))
             x0, f0 = x1, f1
         return x0, f0, w
 
@@ -274,12 +266,7 @@ class TeleopPlant:
                 f1 = _ZERO
             if track and state(ds, touching) != start:
                 return None
-            # dot(add(f0, f1), sub(x1, x0)), inlined: the same floats, no calls
-            w += (
-                (f0[0] + f1[0]) * (x1[0] - x0[0])
-                + (f0[1] + f1[1]) * (x1[1] - x0[1])
-                + (f0[2] + f1[2]) * (x1[2] - x0[2])
-            )
+            w += dot(add(f0, f1), sub(x1, x0))
             x0, f0 = x1, f1
         return x0, f0, w, touching
 

@@ -417,6 +417,17 @@ SHIPPED = Path(__file__).resolve().parents[3] / "docs" / "bench" / "teleop.csv"
 FIGURE = Path(__file__).resolve().parents[3] / "docs" / "figures" / "bench_teleop.png"
 SHIPPED_CHANNELS = SHIPPED.with_name("teleop_channels.csv")
 """The :data:`CHANNELS` grid's shipped rows (its run's time beside them, ``*_run.json``)."""
+SHIPPED_GRIDS = {
+    "bench-teleop": (FULL, SHIPPED, ""),
+    "bench-teleop-channels": (CHANNELS, SHIPPED_CHANNELS, " --channels"),
+}
+"""The shipped benchmarks by their block's name: the grid, its rows and the command's flag
+(its folder is ``out/bench_teleop<flag>``)."""
+
+
+def _shipped(grid: Grid) -> tuple[Path, str]:
+    """A shipped grid's rows and command flag."""
+    return next((csv, flag) for g, csv, flag in SHIPPED_GRIDS.values() if g == grid)
 
 
 def _run_info(csv: Path) -> Path:
@@ -452,11 +463,12 @@ def readme_block(path: Path = SHIPPED, grid: Grid = FULL) -> str:
     n = len({(r["loss"], r["environment"], r["hand"]) for r in rows})
     run = json.loads(_run_info(path).read_text())
     load = ", ".join(f"{x:.1f}" for x in run["load_average"])
-    what = "full" if grid == FULL else "--channels"
+    flag = _shipped(grid)[1]
+    what = flag.strip() or "full"
     losses = ", ".join(f"{x:.0%}" for x in grid.losses)
     extra = f" ({grid.loss_model}; {', '.join(grid.channel)})" if grid.channel else ""
     head = (
-        f"`hapticsim bench-teleop{'' if grid == FULL else ' --channels'}` ({what}: {len(rows)} "
+        f"`hapticsim bench-teleop{flag}` ({what}: {len(rows)} "
         f"runs of {grid.duration:g} s in {run['jobs']} processes, {run['seconds'] / 60:.1f} min, "
         f"load {load} at the end; docs/bench/{path.name}). Per round trip: conditions passive "
         f"by truth of {n} (losses {losses}{extra} x wall and free space x {grid.hands} hands of "
@@ -564,7 +576,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Write docs/teleoperation.md's measured tables.")
     ap.add_argument(
         "--write",
-        choices=sorted([*BLOCKS, "teleop-transparency", "bench-teleop", "bench-teleop-channels"]),
+        choices=sorted([*BLOCKS, "teleop-transparency", *SHIPPED_GRIDS]),
         action="append",
         required=True,
     )
@@ -578,16 +590,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--progress", action="store_true")
     a = ap.parse_args(argv)
     for name in a.write:
-        if name == "bench-teleop":
-            ship(Path(a.source or "out/bench_teleop"))
-            if replace_block(name, readme_block()):
-                print("rewrote block bench-teleop (README.md, docs/teleoperation.md)")
-            continue
-        if name == "bench-teleop-channels":
-            ship(Path(a.source or "out/bench_teleop_channels"), CHANNELS)
-            text = readme_block(SHIPPED_CHANNELS, CHANNELS)
-            if replace_block(name, text, DOCS / "teleoperation.md"):
-                print("rewrote block bench-teleop-channels (docs/teleoperation.md)")
+        if name in SHIPPED_GRIDS:
+            grid, csv, flag = SHIPPED_GRIDS[name]
+            ship(Path(a.source or f"out/bench_teleop{flag.replace(' --', '_')}"), grid)
+            if replace_block(name, readme_block(csv, grid)):  # every file holding the block
+                print(f"rewrote block {name}")
             continue
         text = transparency_block() if name == "teleop-transparency" else block(name, a.progress)
         if replace_block(name, text, DOCS / "teleoperation.md"):
@@ -607,14 +614,13 @@ def ship(folder: Path, grid: Grid = FULL) -> None:
         info = json.loads((folder / "bench.json").read_text())
     except (OSError, ValueError):
         raise ScenarioError(f"{folder}: no finished bench-teleop report (bench.json)") from None
+    csv, flag = _shipped(grid)
     if info.get("grid") != json.loads(json.dumps(grid.__dict__)):
-        flag = "" if grid == FULL else " --channels"
         raise ScenarioError(f"{folder}: not that grid's report (run hapticsim bench-teleop{flag})")
     if info.get("resumed_from"):
         raise ScenarioError(f"{folder}: a resumed run (its time is not the benchmark's): rerun it")
     from ..sampled import teleop
 
-    csv = SHIPPED if grid == FULL else SHIPPED_CHANNELS
     shutil.copyfile(folder / "conditions.csv", csv)
     if grid == FULL:
         figure(shipped_rows(), teleop.names(), FIGURE)  # drawn from the shipped rows

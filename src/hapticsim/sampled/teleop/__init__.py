@@ -38,7 +38,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from ...vec import Vec, dot, sub
+from ...vec import SCALAR, Vec, dot, sub
 from ..encoder import Encoder
 from ..registry import Registry
 from .channel import Channel
@@ -117,13 +117,8 @@ def triple(x: Vec) -> tuple:
 
 def clip(tau: Vec, lim: float) -> tuple:
     """``tau`` [N] clipped per axis to [-lim, lim] (np.clip's values; a NaN stays NaN)."""
-    lo = -lim
-    a, b, c = tau[0], tau[1], tau[2]
-    return (
-        lim if a > lim else lo if a < lo else a,
-        lim if b > lim else lo if b < lo else b,
-        lim if c > lim else lo if c < lo else c,
-    )
+    c, lo = SCALAR.clip, -lim
+    return (c(tau[0], lo, lim), c(tau[1], lo, lim), c(tau[2], lo, lim))
 
 
 class TeleopMethod:
